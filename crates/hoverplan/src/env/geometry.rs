@@ -1,0 +1,153 @@
+//! Exact closest-point primitives on points, segments and triangles.
+//!
+//! These are independent of parry: the brute-force checks in the tests and the verifier use them
+//! to confirm what the BVH queries return.
+
+use parry3d_f64::math::Vector as Vec3;
+
+/// The closest point to `p` on segment `ab`, and its parameter `t ∈ [0, 1]`.
+pub fn closest_on_segment(p: Vec3, a: Vec3, b: Vec3) -> (Vec3, f64) {
+    let ab = b - a;
+    let len2 = ab.length_squared();
+    if len2 <= f64::MIN_POSITIVE {
+        return (a, 0.0);
+    }
+    let t = ((p - a).dot(ab) / len2).clamp(0.0, 1.0);
+    (a + ab * t, t)
+}
+
+/// The closest point to `p` on the triangle `(a, b, c)` (Ericson, Real-Time Collision Detection
+/// §5.1.5, by Voronoi regions).
+pub fn closest_on_triangle(p: Vec3, a: Vec3, b: Vec3, c: Vec3) -> Vec3 {
+    let ab = b - a;
+    let ac = c - a;
+    let ap = p - a;
+    let d1 = ab.dot(ap);
+    let d2 = ac.dot(ap);
+    if d1 <= 0.0 && d2 <= 0.0 {
+        return a;
+    }
+    let bp = p - b;
+    let d3 = ab.dot(bp);
+    let d4 = ac.dot(bp);
+    if d3 >= 0.0 && d4 <= d3 {
+        return b;
+    }
+    let vc = d1 * d4 - d3 * d2;
+    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
+        let v = d1 / (d1 - d3);
+        return a + ab * v;
+    }
+    let cp = p - c;
+    let d5 = ab.dot(cp);
+    let d6 = ac.dot(cp);
+    if d6 >= 0.0 && d5 <= d6 {
+        return c;
+    }
+    let vb = d5 * d2 - d1 * d6;
+    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
+        let w = d2 / (d2 - d6);
+        return a + ac * w;
+    }
+    let va = d3 * d6 - d5 * d4;
+    if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
+        let w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
+        return b + (c - b) * w;
+    }
+    let denom = 1.0 / (va + vb + vc);
+    let v = vb * denom;
+    let w = vc * denom;
+    a + ab * v + ac * w
+}
+
+/// Closest points between segments `p1q1` and `p2q2` (Ericson §5.1.9): `(c1, s, c2, t)`.
+pub fn closest_segment_segment(p1: Vec3, q1: Vec3, p2: Vec3, q2: Vec3) -> (Vec3, f64, Vec3, f64) {
+    let d1 = q1 - p1;
+    let d2 = q2 - p2;
+    let r = p1 - p2;
+    let a = d1.length_squared();
+    let e = d2.length_squared();
+    let f = d2.dot(r);
+    let eps = f64::MIN_POSITIVE;
+    let (s, t);
+    if a <= eps && e <= eps {
+        return (p1, 0.0, p2, 0.0);
+    }
+    if a <= eps {
+        s = 0.0;
+        t = (f / e).clamp(0.0, 1.0);
+    } else {
+        let c = d1.dot(r);
+        if e <= eps {
+            t = 0.0;
+            s = (-c / a).clamp(0.0, 1.0);
+        } else {
+            let b = d1.dot(d2);
+            let denom = a * e - b * b;
+            let mut s0 = if denom > 0.0 { ((b * f - c * e) / denom).clamp(0.0, 1.0) } else { 0.0 };
+            let mut t0 = (b * s0 + f) / e;
+            if t0 < 0.0 {
+                t0 = 0.0;
+                s0 = (-c / a).clamp(0.0, 1.0);
+            } else if t0 > 1.0 {
+                t0 = 1.0;
+                s0 = ((b - c) / a).clamp(0.0, 1.0);
+            }
+            s = s0;
+            t = t0;
+        }
+    }
+    (p1 + d1 * s, s, p2 + d2 * t, t)
+}
+
+/// Where segment `ab` crosses triangle `(p, q, r)`, as the segment parameter, if it does
+/// (Möller–Trumbore restricted to `t ∈ [0, 1]`; coplanar overlaps report `None` here and are
+/// caught by the edge distances in [`segment_triangle`]).
+pub fn segment_crosses_triangle(a: Vec3, b: Vec3, p: Vec3, q: Vec3, r: Vec3) -> Option<f64> {
+    let dir = b - a;
+    let e1 = q - p;
+    let e2 = r - p;
+    let h = dir.cross(e2);
+    let det = e1.dot(h);
+    let scale = e1.length() * e2.length() * dir.length();
+    if det.abs() <= 1e-14 * scale {
+        return None;
+    }
+    let inv = 1.0 / det;
+    let s = a - p;
+    let u = inv * s.dot(h);
+    if !(0.0..=1.0).contains(&u) {
+        return None;
+    }
+    let qv = s.cross(e1);
+    let v = inv * dir.dot(qv);
+    if v < 0.0 || u + v > 1.0 {
+        return None;
+    }
+    let t = inv * e2.dot(qv);
+    (0.0..=1.0).contains(&t).then_some(t)
+}
+
+/// Exact distance between segment `ab` and triangle `tri`, with the witness points
+/// `(distance, on_segment, t, on_triangle)`.
+pub fn segment_triangle(a: Vec3, b: Vec3, tri: [Vec3; 3]) -> (f64, Vec3, f64, Vec3) {
+    if let Some(t) = segment_crosses_triangle(a, b, tri[0], tri[1], tri[2]) {
+        let x = a + (b - a) * t;
+        return (0.0, x, t, x);
+    }
+    let mut best = (f64::INFINITY, a, 0.0, a);
+    let mut consider = |ps: Vec3, t: f64, pt: Vec3| {
+        let d = (ps - pt).length();
+        if d < best.0 {
+            best = (d, ps, t, pt);
+        }
+    };
+    for (s, t) in [(a, 0.0), (b, 1.0)] {
+        consider(s, t, closest_on_triangle(s, tri[0], tri[1], tri[2]));
+    }
+    for k in 0..3 {
+        let (c1, s, c2, _) = closest_segment_segment(a, b, tri[k], tri[(k + 1) % 3]);
+        consider(c1, s, c2);
+    }
+    best
+}

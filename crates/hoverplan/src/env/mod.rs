@@ -1,0 +1,20 @@
+//! The environment: triangle meshes loaded from OBJ, STL or PLY, the parry BVH over them, and
+//! the clearance queries the roadmap and the NLP are built on.
+
+mod clearance;
+mod error;
+pub mod geometry;
+mod load;
+mod mesh;
+mod ply;
+mod write;
+
+pub use clearance::{dist_beta, ClearanceBranch, RefClearance, SegmentClearance};
+pub use error::EnvError;
+pub use load::{load_mesh, MeshFormat};
+pub use mesh::{Environment, MeshStats, TriangleSoup};
+pub use parry3d_f64::math::Vector as Vec3;
+pub use write::{write_obj, write_ply, write_stl};
+
+#[cfg(test)]
+pub(crate) mod tests;

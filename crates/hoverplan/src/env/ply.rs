@@ -1,0 +1,302 @@
+//! A small Stanford PLY reader (ASCII, binary little and big endian): vertex x, y, z and face
+//! index lists, polygons fan-triangulated. Every error carries its line (ASCII header and body)
+//! or byte offset (binary body).
+
+use super::TriangleSoup;
+
+/// A parse failure: an optional location ("line 7", "byte 1032") and a message.
+pub(crate) type PlyError = (Option<String>, String);
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Scalar {
+    I8,
+    U8,
+    I16,
+    U16,
+    I32,
+    U32,
+    F32,
+    F64,
+}
+
+impl Scalar {
+    fn parse(name: &str) -> Option<Scalar> {
+        Some(match name {
+            "char" | "int8" => Scalar::I8,
+            "uchar" | "uint8" => Scalar::U8,
+            "short" | "int16" => Scalar::I16,
+            "ushort" | "uint16" => Scalar::U16,
+            "int" | "int32" => Scalar::I32,
+            "uint" | "uint32" => Scalar::U32,
+            "float" | "float32" => Scalar::F32,
+            "double" | "float64" => Scalar::F64,
+            _ => return None,
+        })
+    }
+
+    fn size(self) -> usize {
+        match self {
+            Scalar::I8 | Scalar::U8 => 1,
+            Scalar::I16 | Scalar::U16 => 2,
+            Scalar::I32 | Scalar::U32 | Scalar::F32 => 4,
+            Scalar::F64 => 8,
+        }
+    }
+
+    fn is_integer(self) -> bool {
+        !matches!(self, Scalar::F32 | Scalar::F64)
+    }
+}
+
+#[derive(Debug, Clone)]
+enum Property {
+    Scalar { name: String, ty: Scalar },
+    List { name: String, count: Scalar, item: Scalar },
+}
+
+#[derive(Debug, Clone)]
+struct Element {
+    name: String,
+    count: usize,
+    properties: Vec<Property>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Encoding {
+    Ascii,
+    Little,
+    Big,
+}
+
+fn at_line(line: usize, msg: impl Into<String>) -> PlyError {
+    (Some(format!("line {line}")), msg.into())
+}
+
+/// Parses the header; returns the encoding, the elements, the body's byte offset and the number of
+/// header lines.
+fn parse_header(bytes: &[u8]) -> Result<(Encoding, Vec<Element>, usize, usize), PlyError> {
+    let mut pos = 0;
+    let mut line_no = 0;
+    let mut encoding = None;
+    let mut elements: Vec<Element> = Vec::new();
+    loop {
+        let end = bytes[pos..]
+            .iter()
+            .position(|&c| c == b'\n')
+            .ok_or_else(|| at_line(line_no + 1, "the header has no end_header line"))?;
+        let raw = &bytes[pos..pos + end];
+        pos += end + 1;
+        line_no += 1;
+        let line = std::str::from_utf8(raw).map_err(|_| at_line(line_no, "header line is not text"))?.trim();
+        let tok: Vec<&str> = line.split_whitespace().collect();
+        if line_no == 1 {
+            if line != "ply" {
+                return Err(at_line(1, "not a PLY file: the first line must be \"ply\""));
+            }
+            continue;
+        }
+        match tok.first().copied() {
+            None | Some("comment") | Some("obj_info") => {}
+            Some("format") => {
+                encoding = Some(match tok.get(1).copied() {
+                    Some("ascii") => Encoding::Ascii,
+                    Some("binary_little_endian") => Encoding::Little,
+                    Some("binary_big_endian") => Encoding::Big,
+                    other => return Err(at_line(line_no, format!("unknown PLY format {other:?}"))),
+                });
+            }
+            Some("element") => {
+                let (Some(name), Some(count)) = (tok.get(1), tok.get(2)) else {
+                    return Err(at_line(line_no, "element needs a name and a count"));
+                };
+                let count =
+                    count.parse().map_err(|_| at_line(line_no, format!("element count {count:?} is not a number")))?;
+                elements.push(Element { name: name.to_string(), count, properties: Vec::new() });
+            }
+            Some("property") => {
+                let el = elements.last_mut().ok_or_else(|| at_line(line_no, "property before any element"))?;
+                let ty = |s: Option<&&str>| {
+                    s.and_then(|s| Scalar::parse(s))
+                        .ok_or_else(|| at_line(line_no, format!("unknown property type in {line:?}")))
+                };
+                let prop = if tok.get(1) == Some(&"list") {
+                    let count = ty(tok.get(2))?;
+                    let item = ty(tok.get(3))?;
+                    if !count.is_integer() {
+                        return Err(at_line(line_no, "a list count must have an integer type"));
+                    }
+                    let name = tok.get(4).ok_or_else(|| at_line(line_no, "list property needs a name"))?;
+                    Property::List { name: name.to_string(), count, item }
+                } else {
+                    let t = ty(tok.get(1))?;
+                    let name = tok.get(2).ok_or_else(|| at_line(line_no, "property needs a name"))?;
+                    Property::Scalar { name: name.to_string(), ty: t }
+                };
+                el.properties.push(prop);
+            }
+            Some("end_header") => break,
+            Some(other) => return Err(at_line(line_no, format!("unknown header keyword {other:?}"))),
+        }
+    }
+    let encoding = encoding.ok_or_else(|| at_line(line_no, "the header has no format line"))?;
+    Ok((encoding, elements, pos, line_no))
+}
+
+/// Reads values from the body, ASCII or binary, with positions for errors.
+enum Body<'a> {
+    Ascii { tokens: Vec<(usize, &'a str)>, next: usize },
+    Binary { bytes: &'a [u8], pos: usize, base: usize, big: bool },
+}
+
+impl Body<'_> {
+    fn read(&mut self, ty: Scalar) -> Result<f64, PlyError> {
+        match self {
+            Body::Ascii { tokens, next } => {
+                let Some(&(line, tok)) = tokens.get(*next) else {
+                    let line = tokens.last().map(|t| t.0).unwrap_or(0);
+                    return Err(at_line(line, "file ends before all elements were read"));
+                };
+                *next += 1;
+                let v: f64 = if ty.is_integer() {
+                    tok.parse::<i64>()
+                        .map(|v| v as f64)
+                        .map_err(|_| at_line(line, format!("{tok:?} is not an integer")))?
+                } else {
+                    tok.parse::<f64>().map_err(|_| at_line(line, format!("{tok:?} is not a number")))?
+                };
+                Ok(v)
+            }
+            Body::Binary { bytes, pos, base, big } => {
+                let n = ty.size();
+                if *pos + n > bytes.len() {
+                    return Err((
+                        Some(format!("byte {}", *base + *pos)),
+                        "file ends before all elements were read".into(),
+                    ));
+                }
+                let mut buf = [0u8; 8];
+                buf[..n].copy_from_slice(&bytes[*pos..*pos + n]);
+                if *big {
+                    buf[..n].reverse();
+                }
+                *pos += n;
+                Ok(match ty {
+                    Scalar::I8 => buf[0] as i8 as f64,
+                    Scalar::U8 => buf[0] as f64,
+                    Scalar::I16 => i16::from_le_bytes([buf[0], buf[1]]) as f64,
+                    Scalar::U16 => u16::from_le_bytes([buf[0], buf[1]]) as f64,
+                    Scalar::I32 => i32::from_le_bytes([buf[0], buf[1], buf[2], buf[3]]) as f64,
+                    Scalar::U32 => u32::from_le_bytes([buf[0], buf[1], buf[2], buf[3]]) as f64,
+                    Scalar::F32 => f32::from_le_bytes([buf[0], buf[1], buf[2], buf[3]]) as f64,
+                    Scalar::F64 => f64::from_le_bytes(buf),
+                })
+            }
+        }
+    }
+
+    fn where_(&self) -> Option<String> {
+        match self {
+            Body::Ascii { tokens, next } => tokens.get(next.saturating_sub(1)).map(|t| format!("line {}", t.0)),
+            Body::Binary { pos, base, .. } => Some(format!("byte {}", base + pos)),
+        }
+    }
+}
+
+/// Parses a whole PLY file into a triangle soup.
+pub(crate) fn parse_ply(bytes: &[u8]) -> Result<TriangleSoup, PlyError> {
+    let (encoding, elements, body_start, header_lines) = parse_header(bytes)?;
+    let body = &bytes[body_start..];
+    let mut reader = match encoding {
+        Encoding::Ascii => {
+            let text = std::str::from_utf8(body).map_err(|_| at_line(header_lines + 1, "ASCII body is not text"))?;
+            let tokens = text
+                .lines()
+                .enumerate()
+                .flat_map(|(i, l)| l.split_whitespace().map(move |t| (header_lines + 1 + i, t)))
+                .collect();
+            Body::Ascii { tokens, next: 0 }
+        }
+        Encoding::Little | Encoding::Big => {
+            Body::Binary { bytes: body, pos: 0, base: body_start, big: encoding == Encoding::Big }
+        }
+    };
+    let mut soup = TriangleSoup::default();
+    let mut saw_vertex = false;
+    for el in &elements {
+        let is_vertex = el.name == "vertex";
+        let is_face = el.name == "face";
+        let mut xyz_idx = [None; 3];
+        let mut list_idx = None;
+        for (k, p) in el.properties.iter().enumerate() {
+            match p {
+                Property::Scalar { name, .. } if is_vertex => {
+                    if let Some(axis) = ["x", "y", "z"].iter().position(|a| a == name) {
+                        xyz_idx[axis] = Some(k);
+                    }
+                }
+                Property::List { name, .. } if is_face && (name == "vertex_indices" || name == "vertex_index") => {
+                    list_idx = Some(k);
+                }
+                _ => {}
+            }
+        }
+        if is_vertex {
+            saw_vertex = true;
+            if xyz_idx.iter().any(|i| i.is_none()) {
+                return Err((None, "the vertex element lacks an x, y or z property".into()));
+            }
+            soup.vertices.reserve(el.count.min(1 << 26));
+        }
+        if is_face && list_idx.is_none() {
+            return Err((None, "the face element has no vertex_indices list".into()));
+        }
+        for inst in 0..el.count {
+            let mut v = [0.0; 3];
+            for (k, p) in el.properties.iter().enumerate() {
+                match p {
+                    Property::Scalar { ty, .. } => {
+                        let x = reader.read(*ty)?;
+                        if let Some(axis) = xyz_idx.iter().position(|i| *i == Some(k)) {
+                            v[axis] = x;
+                        }
+                    }
+                    Property::List { count, item, .. } => {
+                        let n = reader.read(*count)?;
+                        if n < 0.0 {
+                            return Err((reader.where_(), format!("{} {inst} has a negative list length", el.name)));
+                        }
+                        let n = n as usize;
+                        let mut idx = Vec::with_capacity(n.min(64));
+                        for _ in 0..n {
+                            idx.push(reader.read(*item)?);
+                        }
+                        if list_idx == Some(k) {
+                            if n < 3 {
+                                return Err((
+                                    reader.where_(),
+                                    format!("face {inst} has {n} corners; a face needs at least 3"),
+                                ));
+                            }
+                            if let Some(bad) = idx.iter().find(|&&i| i < 0.0 || i.fract() != 0.0) {
+                                return Err((
+                                    reader.where_(),
+                                    format!("face {inst} has an invalid vertex index {bad}"),
+                                ));
+                            }
+                            for j in 1..n - 1 {
+                                soup.triangles.push([idx[0] as u64, idx[j] as u64, idx[j + 1] as u64]);
+                            }
+                        }
+                    }
+                }
+            }
+            if is_vertex {
+                soup.vertices.push(v);
+            }
+        }
+    }
+    if !saw_vertex {
+        return Err((None, "the file has no vertex element".into()));
+    }
+    Ok(soup)
+}

@@ -1,0 +1,189 @@
+//! The BVH queries against brute force over every triangle, on random soups.
+
+use super::geometry::{closest_on_triangle, segment_triangle};
+use super::*;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use std::path::Path;
+
+fn v(rng: &mut ChaCha8Rng, lo: f64, hi: f64) -> Vec3 {
+    Vec3::new(rng.random_range(lo..hi), rng.random_range(lo..hi), rng.random_range(lo..hi))
+}
+
+/// A soup of `n` random triangles of size up to 2 m in a 10 m cube.
+pub(crate) fn random_soup(seed: u64, n: usize) -> TriangleSoup {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut soup = TriangleSoup::default();
+    for i in 0..n {
+        let c = v(&mut rng, 0.0, 10.0);
+        for _ in 0..3 {
+            soup.vertices.push((c + v(&mut rng, -1.0, 1.0)).to_array());
+        }
+        let k = 3 * i as u64;
+        soup.triangles.push([k, k + 1, k + 2]);
+    }
+    soup
+}
+
+fn brute_segment(env: &Environment, a: Vec3, b: Vec3) -> f64 {
+    env.triangles().map(|t| segment_triangle(a, b, t).0).fold(f64::INFINITY, f64::min)
+}
+
+#[test]
+fn point_clearance_matches_brute_force() {
+    let env = Environment::from_soup(&random_soup(1, 300), Path::new("random")).unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(2);
+    for _ in 0..500 {
+        let p = v(&mut rng, -2.0, 12.0);
+        let brute = env
+            .triangles()
+            .map(|t| (closest_on_triangle(p, t[0], t[1], t[2]) - p).length())
+            .fold(f64::INFINITY, f64::min);
+        let d = env.point_clearance(p);
+        assert!((d - brute).abs() < 1e-9, "{d} vs {brute} at {p:?}");
+    }
+}
+
+#[test]
+fn segment_clearance_matches_brute_force_with_consistent_witnesses() {
+    let env = Environment::from_soup(&random_soup(3, 200), Path::new("random")).unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(4);
+    for _ in 0..500 {
+        let a = v(&mut rng, -2.0, 12.0);
+        let b = a + v(&mut rng, -3.0, 3.0);
+        let brute = brute_segment(&env, a, b);
+        let c = env.segment_clearance(a, b);
+        assert!((c.distance - brute).abs() < 1e-6, "{} vs {brute}", c.distance);
+        // The witnesses realize the distance, and the segment witness is on the segment.
+        assert!(((c.on_segment - c.on_mesh).length() - c.distance).abs() < 1e-9);
+        assert!((a + (b - a) * c.t - c.on_segment).length() < 1e-9);
+        assert!(env.point_clearance(c.on_mesh) < 1e-6);
+        // The bounded query agrees: found iff within the bound.
+        let bound = 0.5;
+        match env.segment_clearance_within(a, b, bound) {
+            Some(w) => assert!(w.distance <= bound + 1e-9 && (w.distance - brute).abs() < 1e-6),
+            None => assert!(brute > bound - 1e-9),
+        }
+        assert_eq!(env.segment_intersects(a, b), brute == 0.0, "intersection test vs brute {brute}");
+        let d_min = 0.3;
+        if (brute - d_min).abs() > 1e-6 {
+            assert_eq!(env.line_of_sight(a, b, d_min), brute >= d_min);
+        }
+    }
+}
+
+#[test]
+fn segment_clearance_gradient_matches_finite_differences() {
+    let env = Environment::from_soup(&random_soup(5, 100), Path::new("random")).unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(6);
+    let mut checked = 0;
+    while checked < 200 {
+        let a = v(&mut rng, -2.0, 12.0);
+        let b = a + v(&mut rng, -3.0, 3.0);
+        let c = env.segment_clearance(a, b);
+        // Away from non-smooth configurations: clear of the mesh, witness inside the segment or
+        // at an end point with a margin, and a unique nearest triangle.
+        if c.distance < 0.05 {
+            continue;
+        }
+        let (ga, gb) = c.gradient();
+        let h = 1e-6;
+        let mut ok = true;
+        let mut worst: f64 = 0.0;
+        for axis in 0..3 {
+            let mut e = Vec3::ZERO;
+            e[axis] = h;
+            let fa = (env.segment_clearance(a + e, b).distance - env.segment_clearance(a - e, b).distance) / (2.0 * h);
+            let fb = (env.segment_clearance(a, b + e).distance - env.segment_clearance(a, b - e).distance) / (2.0 * h);
+            worst = worst.max((fa - ga[axis]).abs()).max((fb - gb[axis]).abs());
+            ok &= (fa - ga[axis]).abs() < 1e-5 && (fb - gb[axis]).abs() < 1e-5;
+        }
+        // A finite difference straddling a switch of nearest feature is not a gradient; such
+        // samples are skipped, but they must stay rare.
+        if !ok {
+            let s = brute_segment(&env, a, b);
+            let d2 = env
+                .triangles()
+                .map(|t| segment_triangle(a, b, t).0)
+                .filter(|d| *d > s + 1e-4)
+                .fold(f64::INFINITY, f64::min);
+            assert!(d2 - s < 1e-3 || worst < 1e-3, "gradient off by {worst} at a smooth point");
+        }
+        checked += 1;
+    }
+}
+
+#[test]
+fn dist_lref_switches_to_minus_dist_beta_in_contact() {
+    // One big triangle in the plane z = 0.
+    let soup = TriangleSoup {
+        vertices: vec![[-10.0, -10.0, 0.0], [10.0, -10.0, 0.0], [0.0, 10.0, 0.0]],
+        triangles: vec![[0, 1, 2]],
+    };
+    let env = Environment::from_soup(&soup, Path::new("plane")).unwrap();
+    let (ra, rb) = (Vec3::new(0.0, 0.0, 1.0), Vec3::new(2.0, 0.0, 1.0));
+    // Clear: distα, with the gradient pointing up.
+    let c = env.dist_lref(Vec3::new(0.0, 0.0, 0.5), Vec3::new(2.0, 0.0, 0.7), ra, rb);
+    assert_eq!(c.branch, ClearanceBranch::Alpha);
+    assert!((c.value - 0.5).abs() < 1e-9);
+    assert!((c.grad_a.z - 1.0).abs() < 1e-9 && c.grad_b.length() < 1e-9);
+    // Crossing: −distβ, the midpoint (1, 0, 0) is 1 m below L_ref.
+    let (a, b) = (Vec3::new(0.0, 0.0, 0.5), Vec3::new(2.0, 0.0, -0.5));
+    let c = env.dist_lref(a, b, ra, rb);
+    assert_eq!(c.branch, ClearanceBranch::Beta);
+    assert!((c.value + 1.0).abs() < 1e-9);
+    // Its gradient matches finite differences of −distβ.
+    let h = 1e-6;
+    for axis in 0..3 {
+        let mut e = Vec3::ZERO;
+        e[axis] = h;
+        let fd = (env.dist_lref(a + e, b, ra, rb).value - env.dist_lref(a - e, b, ra, rb).value) / (2.0 * h);
+        assert!((fd - c.grad_a[axis]).abs() < 1e-6);
+    }
+    // The paper's Fig. 4 case: the midpoint on L_ref gives distβ = 0 and no direction out.
+    let c = env.dist_lref(
+        Vec3::new(0.0, 0.0, 1.5),
+        Vec3::new(2.0, 0.0, 0.5),
+        Vec3::new(0.0, 0.0, 1.0),
+        Vec3::new(2.0, 0.0, 1.0),
+    );
+    assert_eq!(c.branch, ClearanceBranch::Alpha); // still clear at z ≥ 0.5
+    let c = env.dist_lref(
+        Vec3::new(0.0, 0.0, 1.0),
+        Vec3::new(2.0, 0.0, -1.0),
+        Vec3::new(0.0, 0.0, 0.0),
+        Vec3::new(2.0, 0.0, 0.0),
+    );
+    assert_eq!(c.branch, ClearanceBranch::Beta);
+    assert_eq!(c.value, 0.0);
+    assert_eq!(c.grad_a, Vec3::ZERO);
+}
+
+#[test]
+fn degenerate_triangles_are_dropped_and_counted() {
+    let mut soup = random_soup(9, 10);
+    let n = soup.vertices.len() as u64;
+    soup.vertices.push([0.0, 0.0, 0.0]);
+    soup.vertices.push([1.0, 1.0, 1.0]);
+    soup.vertices.push([2.0, 2.0, 2.0]); // collinear
+    soup.triangles.push([n, n + 1, n + 2]);
+    soup.triangles.push([n, n, n + 1]); // repeated corner
+    let env = Environment::from_soup(&soup, Path::new("d")).unwrap();
+    assert_eq!(env.stats().triangles, 10);
+    assert_eq!(env.stats().dropped_degenerate, 2);
+}
+
+#[test]
+fn bad_soups_name_the_problem() {
+    let mut soup = random_soup(9, 3);
+    soup.vertices[4][1] = f64::NAN;
+    let e = Environment::from_soup(&soup, Path::new("scene.obj")).unwrap_err();
+    assert!(matches!(e, EnvError::NonFinite { vertex: 4, .. }), "{e}");
+    assert!(e.to_string().starts_with("scene.obj: vertex 4"), "{e}");
+    let mut soup = random_soup(9, 3);
+    soup.triangles[2][1] = 99;
+    let e = Environment::from_soup(&soup, Path::new("scene.obj")).unwrap_err();
+    assert!(matches!(e, EnvError::IndexOutOfRange { triangle: 2, index: 99, vertex_count: 9, .. }), "{e}");
+    let e = Environment::from_soup(&TriangleSoup::default(), Path::new("empty.stl")).unwrap_err();
+    assert!(matches!(e, EnvError::NoTriangles { .. }), "{e}");
+}

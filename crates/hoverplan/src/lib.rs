@@ -1,0 +1,11 @@
+//! hoverplan: dynamically feasible, collision-free quadrotor trajectories through triangle-mesh
+//! worlds, after Bouffard & Waslander (2009): a probabilistic roadmap finds the way, a
+//! multiple-shooting NLP turns it into flyable controls.
+//!
+//! Data flows one way: [`scenario`] → [`env`] → roadmap → pre-path → NLP → plan → verify.
+
+pub mod atomic;
+pub mod env;
+pub mod model;
+pub mod roadmap;
+pub mod scenario;

@@ -1,0 +1,353 @@
+//! Classic RK4 with exact forward sensitivities.
+//!
+//! The discrete map of one shooting interval is `K` RK4 sub-steps with the control held. Its
+//! Jacobians are propagated stage by stage (the tangent of every RK4 stage, not a finite
+//! difference and not the continuous variational equation integrated separately), so they are the
+//! exact derivatives of the numbers the NLP sees.
+
+use super::dynamics::{derivative, Control, State, NU, NY};
+use super::VehicleParams;
+
+/// Jacobian of a state with respect to the interval's initial state (`dy`, 10×10) and its
+/// control (`du`, 10×3), row-major: `dy[i][j] = ∂y_i/∂y0_j`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Jac {
+    /// ∂y/∂y0.
+    pub dy: [[f64; NY]; NY],
+    /// ∂y/∂u.
+    pub du: [[f64; NU]; NY],
+}
+
+impl Jac {
+    /// The Jacobian of the identity map (at the start of an interval).
+    pub fn identity() -> Self {
+        let mut dy = [[0.0; NY]; NY];
+        for (i, row) in dy.iter_mut().enumerate() {
+            row[i] = 1.0;
+        }
+        Jac { dy, du: [[0.0; NU]; NY] }
+    }
+}
+
+/// The states at every sub-step of one interval, with their Jacobians.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Rollout {
+    /// Sub-step states: `states[0]` is the initial state, `states[K]` the end of the interval.
+    pub states: Vec<State>,
+    /// `jacobians[k]` is the Jacobian of `states[k]` (`jacobians[0]` is the identity).
+    pub jacobians: Vec<Jac>,
+}
+
+impl Rollout {
+    /// The state at the end of the interval.
+    pub fn end(&self) -> &State {
+        self.states.last().expect("a rollout holds at least its initial state")
+    }
+
+    /// The Jacobian of the end state.
+    pub fn end_jacobian(&self) -> &Jac {
+        self.jacobians.last().expect("a rollout holds at least its initial Jacobian")
+    }
+}
+
+/// The linearization of eq. 1 at one state: the few trigonometric terms ∂f/∂y needs.
+struct Tangent {
+    st: f64,
+    ct: f64,
+    sp: f64,
+    cp: f64,
+    t: f64,
+    inv_m: f64,
+    drag: f64,
+    inv_att: f64,
+    inv_thr: f64,
+}
+
+impl Tangent {
+    fn at(p: &VehicleParams, y: &State) -> Self {
+        let (st, ct) = y[6].sin_cos();
+        let (sp, cp) = y[7].sin_cos();
+        Tangent {
+            st,
+            ct,
+            sp,
+            cp,
+            t: y[9],
+            inv_m: 1.0 / p.mass,
+            drag: p.drag,
+            inv_att: 1.0 / p.tau_att,
+            inv_thr: 1.0 / p.tau_thr,
+        }
+    }
+
+    /// ∂f/∂y · dy + ∂f/∂u · du, using the sparsity of eq. 1.
+    #[inline]
+    fn apply(&self, dy: &State, du: &Control) -> State {
+        let Tangent { st, ct, sp, cp, t, inv_m, drag, inv_att, inv_thr } = *self;
+        [
+            dy[3],
+            dy[4],
+            dy[5],
+            (t * ct * dy[6] + st * dy[9] - drag * dy[3]) * inv_m,
+            (t * cp * dy[7] + sp * dy[9] - drag * dy[4]) * inv_m,
+            (-t * cp * st * dy[6] - t * sp * ct * dy[7] + cp * ct * dy[9] - drag * dy[5]) * inv_m,
+            (du[0] - dy[6]) * inv_att,
+            (du[1] - dy[7]) * inv_att,
+            0.0,
+            (du[2] - dy[9]) * inv_thr,
+        ]
+    }
+}
+
+#[inline]
+fn axpy(y: &State, a: f64, k: &State) -> State {
+    std::array::from_fn(|i| y[i] + a * k[i])
+}
+
+#[inline]
+fn rk4_combine(y: &State, h: f64, k: [&State; 4]) -> State {
+    std::array::from_fn(|i| y[i] + h / 6.0 * (k[0][i] + 2.0 * k[1][i] + 2.0 * k[2][i] + k[3][i]))
+}
+
+/// One RK4 step of length `h` without sensitivities.
+pub fn rk4_step(p: &VehicleParams, y: &State, u: &Control, h: f64) -> State {
+    let k1 = derivative(p, y, u);
+    let k2 = derivative(p, &axpy(y, 0.5 * h, &k1), u);
+    let k3 = derivative(p, &axpy(y, 0.5 * h, &k2), u);
+    let k4 = derivative(p, &axpy(y, h, &k3), u);
+    rk4_combine(y, h, [&k1, &k2, &k3, &k4])
+}
+
+/// Propagates one tangent direction (a column of the Jacobian) through an RK4 step whose stage
+/// linearizations are `lin`.
+#[inline]
+fn tangent_step(lin: &[Tangent; 4], h: f64, s: &State, du: &Control) -> State {
+    let d1 = lin[0].apply(s, du);
+    let d2 = lin[1].apply(&axpy(s, 0.5 * h, &d1), du);
+    let d3 = lin[2].apply(&axpy(s, 0.5 * h, &d2), du);
+    let d4 = lin[3].apply(&axpy(s, h, &d3), du);
+    rk4_combine(s, h, [&d1, &d2, &d3, &d4])
+}
+
+/// Integrates one shooting interval of length `h` with `substeps` RK4 sub-steps under the
+/// constant command `u`, returning every sub-step state with its exact Jacobian.
+///
+/// # Panics
+/// If `substeps` is zero.
+pub fn rk4_interval(p: &VehicleParams, y0: &State, u: &Control, h: f64, substeps: usize) -> Rollout {
+    assert!(substeps > 0, "an interval needs at least one sub-step");
+    let dt = h / substeps as f64;
+    let mut states = Vec::with_capacity(substeps + 1);
+    let mut jacobians = Vec::with_capacity(substeps + 1);
+    states.push(*y0);
+    jacobians.push(Jac::identity());
+    let zero_u = [0.0; NU];
+    for _ in 0..substeps {
+        let y = *states.last().expect("non-empty");
+        let jac = *jacobians.last().expect("non-empty");
+        let k1 = derivative(p, &y, u);
+        let y2 = axpy(&y, 0.5 * dt, &k1);
+        let k2 = derivative(p, &y2, u);
+        let y3 = axpy(&y, 0.5 * dt, &k2);
+        let k3 = derivative(p, &y3, u);
+        let y4 = axpy(&y, dt, &k3);
+        let k4 = derivative(p, &y4, u);
+        let lin = [Tangent::at(p, &y), Tangent::at(p, &y2), Tangent::at(p, &y3), Tangent::at(p, &y4)];
+        let mut next = Jac { dy: [[0.0; NY]; NY], du: [[0.0; NU]; NY] };
+        for j in 0..NY {
+            let col: State = std::array::from_fn(|i| jac.dy[i][j]);
+            let out = tangent_step(&lin, dt, &col, &zero_u);
+            for i in 0..NY {
+                next.dy[i][j] = out[i];
+            }
+        }
+        for j in 0..NU {
+            let col: State = std::array::from_fn(|i| jac.du[i][j]);
+            let mut e = [0.0; NU];
+            e[j] = 1.0;
+            let out = tangent_step(&lin, dt, &col, &e);
+            for i in 0..NY {
+                next.du[i][j] = out[i];
+            }
+        }
+        states.push(rk4_combine(&y, dt, [&k1, &k2, &k3, &k4]));
+        jacobians.push(next);
+    }
+    Rollout { states, jacobians }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::{derivative_jacobians, hover_control, hover_state};
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    fn random_state(rng: &mut ChaCha8Rng, p: &VehicleParams) -> State {
+        let mut y = [0.0; NY];
+        for v in y.iter_mut().take(3) {
+            *v = rng.random_range(-5.0..5.0);
+        }
+        for v in y.iter_mut().skip(3).take(3) {
+            *v = rng.random_range(-2.0..2.0);
+        }
+        y[6] = rng.random_range(-p.tilt_max..p.tilt_max);
+        y[7] = rng.random_range(-p.tilt_max..p.tilt_max);
+        y[8] = rng.random_range(-3.0..3.0);
+        y[9] = rng.random_range(0.0..p.thrust_max);
+        y
+    }
+
+    fn random_control(rng: &mut ChaCha8Rng, p: &VehicleParams) -> Control {
+        [
+            rng.random_range(-p.tilt_max..p.tilt_max),
+            rng.random_range(-p.tilt_max..p.tilt_max),
+            rng.random_range(0.0..p.thrust_max),
+        ]
+    }
+
+    fn close(exact: f64, fd: f64) -> bool {
+        (exact - fd).abs() <= 1e-6 * exact.abs().max(1.0)
+    }
+
+    #[test]
+    fn continuous_jacobians_match_finite_differences() {
+        let p = VehicleParams::default();
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        for _ in 0..50 {
+            let y = random_state(&mut rng, &p);
+            let u = random_control(&mut rng, &p);
+            let (a, b) = derivative_jacobians(&p, &y);
+            let eps = 1e-6;
+            for j in 0..NY {
+                let (mut yp, mut ym) = (y, y);
+                yp[j] += eps;
+                ym[j] -= eps;
+                let (fp, fm) = (derivative(&p, &yp, &u), derivative(&p, &ym, &u));
+                for i in 0..NY {
+                    assert!(close(a[i][j], (fp[i] - fm[i]) / (2.0 * eps)), "df{i}/dy{j}");
+                }
+            }
+            for j in 0..NU {
+                let (mut up, mut um) = (u, u);
+                up[j] += eps;
+                um[j] -= eps;
+                let (fp, fm) = (derivative(&p, &y, &up), derivative(&p, &y, &um));
+                for i in 0..NY {
+                    assert!(close(b[i][j], (fp[i] - fm[i]) / (2.0 * eps)), "df{i}/du{j}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn interval_jacobians_match_finite_differences_at_every_substep() {
+        let p = VehicleParams::default();
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        for trial in 0..20 {
+            let y = random_state(&mut rng, &p);
+            let u = random_control(&mut rng, &p);
+            let h = rng.random_range(0.5..4.5);
+            let k = 10 + trial;
+            let r = rk4_interval(&p, &y, &u, h, k);
+            assert_eq!(r.states.len(), k + 1);
+            let eps = 1e-6;
+            for j in 0..NY {
+                let (mut yp, mut ym) = (y, y);
+                yp[j] += eps;
+                ym[j] -= eps;
+                let (rp, rm) = (rk4_interval(&p, &yp, &u, h, k), rk4_interval(&p, &ym, &u, h, k));
+                for s in 0..=k {
+                    for i in 0..NY {
+                        let fd = (rp.states[s][i] - rm.states[s][i]) / (2.0 * eps);
+                        let ex = r.jacobians[s].dy[i][j];
+                        assert!(close(ex, fd), "trial {trial} substep {s}: dy{i}/dy0_{j} {ex} vs {fd}");
+                    }
+                }
+            }
+            for j in 0..NU {
+                let (mut up, mut um) = (u, u);
+                up[j] += eps;
+                um[j] -= eps;
+                let (rp, rm) = (rk4_interval(&p, &y, &up, h, k), rk4_interval(&p, &y, &um, h, k));
+                for s in 0..=k {
+                    for i in 0..NY {
+                        let fd = (rp.states[s][i] - rm.states[s][i]) / (2.0 * eps);
+                        let ex = r.jacobians[s].du[i][j];
+                        assert!(close(ex, fd), "trial {trial} substep {s}: dy{i}/du{j} {ex} vs {fd}");
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn hover_is_an_equilibrium() {
+        let p = VehicleParams::default();
+        let y = hover_state(&p, [1.0, -2.0, 3.0], 0.4);
+        let f = derivative(&p, &y, &hover_control(&p));
+        assert!(f.iter().all(|v| v.abs() < 1e-12), "{f:?}");
+        let r = rk4_interval(&p, &y, &hover_control(&p), 40.0, 800);
+        for (a, b) in r.end().iter().zip(y.iter()) {
+            assert!((a - b).abs() < 1e-9);
+        }
+    }
+
+    #[test]
+    fn tilt_command_converges_with_tau_att() {
+        let p = VehicleParams::default();
+        let y = hover_state(&p, [0.0; 3], 0.0);
+        let u = [0.2, -0.1, p.hover_thrust()];
+        // After one time constant a first-order lag has covered 1 - 1/e of the step.
+        let r = rk4_interval(&p, &y, &u, p.tau_att, 100);
+        let frac = 1.0 - (-1.0f64).exp();
+        assert!((r.end()[6] - 0.2 * frac).abs() < 1e-8);
+        assert!((r.end()[7] + 0.1 * frac).abs() < 1e-8);
+        let r = rk4_interval(&p, &y, &u, 10.0 * p.tau_att, 400);
+        assert!((r.end()[6] - 0.2).abs() < 1e-4 && (r.end()[7] + 0.1).abs() < 1e-4);
+        // Thrust tracks its command with τ_thr.
+        let u = [0.0, 0.0, 20.0];
+        let r = rk4_interval(&p, &y, &u, p.tau_thr, 40);
+        let want = p.hover_thrust() + (20.0 - p.hover_thrust()) * frac;
+        assert!((r.end()[9] - want).abs() < 1e-8);
+    }
+
+    #[test]
+    fn pitch_accelerates_along_plus_x_and_speed_is_drag_limited() {
+        // Eq. 1 gives v̇x ∝ +sin θ (the paper's prose says the opposite; eq. 1 wins).
+        let p = VehicleParams::default();
+        let y = hover_state(&p, [0.0; 3], 0.0);
+        let u = [0.1, 0.0, p.hover_thrust() / 0.1f64.cos()];
+        let r = rk4_interval(&p, &y, &u, 5.0, 100);
+        assert!(r.end()[3] > 0.0 && r.end()[0] > 0.0);
+        // Kinetic energy gained cannot exceed the work of the horizontal thrust component.
+        let tmax = p.thrust_max;
+        let r = rk4_interval(&p, &y, &[p.tilt_max, 0.0, tmax], 3.0, 60);
+        let ke = 0.5 * p.mass * r.end()[3].powi(2);
+        let work = tmax * p.tilt_max.sin() * r.end()[0];
+        assert!(ke <= work + 1e-9, "{ke} > {work}");
+        // Terminal horizontal speed under full tilt is T sin θ / C_D; never exceeded.
+        let vmax = tmax * p.tilt_max.sin() / p.drag;
+        assert!(r.states.iter().all(|s| s[3] < vmax));
+    }
+
+    #[test]
+    fn rk4_matches_fine_reference() {
+        // A 4 s interval (the paper's tf/N) with a thrust step: the default 0.05 s sub-step
+        // against a 1 ms reference.
+        let p = VehicleParams::default();
+        let set = crate::model::IntegratorSettings::default();
+        let mut y = hover_state(&p, [0.0; 3], 0.0);
+        let mut y_ref = y;
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        for _ in 0..22 {
+            let u = random_control(&mut rng, &p);
+            y = *rk4_interval(&p, &y, &u, 4.0, set.substeps(4.0)).end();
+            for _ in 0..4000 {
+                y_ref = rk4_step(&p, &y_ref, &u, 1e-3);
+            }
+        }
+        let err = ((y[0] - y_ref[0]).powi(2) + (y[1] - y_ref[1]).powi(2) + (y[2] - y_ref[2]).powi(2)).sqrt();
+        assert!(err < 0.01, "position error {err} m after 88 s");
+    }
+}

@@ -1,0 +1,11 @@
+//! Scenarios: a mesh, a start, a goal and the planner's settings, from a TOML or JSON file or
+//! from one of the built-in worlds that echo the paper's Table I.
+
+pub mod builtin;
+mod error;
+mod load;
+mod settings;
+
+pub use error::ScenarioError;
+pub use load::{fmt_point, Scenario};
+pub use settings::ScenarioSettings;
