@@ -6,9 +6,8 @@
 //! - dist_Lref(L_ab) = distα if distα > 0, else −distβ.
 
 use super::Environment;
-use parry3d_f64::math::{Pose, Vector as Vec3};
-use parry3d_f64::query::{self, ClosestPoints, PointQuery, Ray, RayCast};
-use parry3d_f64::shape::Segment;
+use parry3d_f64::math::Vector as Vec3;
+use parry3d_f64::query::{PointQuery, Ray, RayCast};
 
 /// The closest pair between a segment and the mesh.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -85,21 +84,56 @@ impl Environment {
 
     /// distα(L_ab) when it is at most `max_dist`, `None` when the segment is farther than that
     /// from every triangle. Small bounds make this the cheap screen for "far from everything".
+    ///
+    /// A depth-first BVH traversal of our own: a node is pruned when the segment misses its box
+    /// inflated by the best distance so far (a slab test), and leaves use the exact
+    /// segment–triangle distance of [`geometry::segment_triangle`](super::geometry::segment_triangle).
+    /// This is exact and much cheaper than GJK for long segments among many triangles.
     pub fn segment_clearance_within(&self, a: Vec3, b: Vec3, max_dist: f64) -> Option<SegmentClearance> {
-        let id = Pose::IDENTITY;
-        let seg = Segment::new(a, b);
-        match query::closest_points(&id, &seg, &id, &self.mesh, max_dist).expect("segment vs trimesh is supported") {
-            ClosestPoints::Disjoint => None,
-            ClosestPoints::WithinMargin(ps, pm) => {
-                let (on_segment, t) = super::geometry::closest_on_segment(ps, a, b);
-                Some(SegmentClearance { distance: (ps - pm).length(), on_segment, t, on_mesh: pm })
+        let mut best: Option<SegmentClearance> = None;
+        let mut bound = max_dist;
+        self.traverse_near_segment(a, b, &mut bound, |tri, _, bound| {
+            let (d, ps, t, pt) = super::geometry::segment_triangle(a, b, tri);
+            if d <= *bound {
+                *bound = d;
+                best = Some(SegmentClearance { distance: d, on_segment: ps, t, on_mesh: pt });
+                if d == 0.0 {
+                    return true;
+                }
             }
-            ClosestPoints::Intersecting => {
-                let t = self.first_hit(a, b).unwrap_or(0.0);
-                let x = a + (b - a) * t;
-                Some(SegmentClearance { distance: 0.0, on_segment: x, t, on_mesh: x })
+            false
+        });
+        best
+    }
+
+    /// Visits the triangles whose BVH boxes, inflated by `*bound`, the segment `ab` meets;
+    /// `visit` may shrink the bound and returns `true` to stop the traversal.
+    fn traverse_near_segment(
+        &self,
+        a: Vec3,
+        b: Vec3,
+        bound: &mut f64,
+        mut visit: impl FnMut([Vec3; 3], u32, &mut f64) -> bool,
+    ) {
+        use parry3d_f64::partitioning::TraversalAction;
+        let verts = self.mesh.vertices();
+        let idx = self.mesh.indices();
+        let dir = b - a;
+        let inv = Vec3::new(1.0 / dir.x, 1.0 / dir.y, 1.0 / dir.z);
+        self.mesh.bvh().traverse(|node| {
+            let bb = node.aabb();
+            if !segment_meets_box(a, dir, inv, bb.mins - Vec3::splat(*bound), bb.maxs + Vec3::splat(*bound)) {
+                return TraversalAction::Prune;
             }
-        }
+            if let Some(leaf) = node.leaf_data() {
+                let t = idx[leaf as usize];
+                let tri = [verts[t[0] as usize], verts[t[1] as usize], verts[t[2] as usize]];
+                if visit(tri, leaf, bound) {
+                    return TraversalAction::EarlyExit;
+                }
+            }
+            TraversalAction::Continue
+        });
     }
 
     /// The segment parameter of the first triangle that L_ab crosses, if any.
@@ -119,10 +153,14 @@ impl Environment {
     /// Is every point of L_ab at least `d_min` from the mesh? (The roadmap's edge test and
     /// Algorithm 1's line of sight with margin.)
     pub fn line_of_sight(&self, a: Vec3, b: Vec3, d_min: f64) -> bool {
-        match self.segment_clearance_within(a, b, d_min) {
-            None => true,
-            Some(c) => c.distance >= d_min,
-        }
+        // Stop at the first triangle closer than d_min: no need for the nearest one.
+        let mut blocked = false;
+        let mut bound = d_min;
+        self.traverse_near_segment(a, b, &mut bound, |tri, _, bound| {
+            blocked = super::geometry::segment_triangle(a, b, tri).0 < *bound;
+            blocked
+        });
+        !blocked
     }
 
     /// The paper's dist_Lref(L_ab) with L_ref = `ref_a ref_b`: distα when the segment is clear,
@@ -136,5 +174,89 @@ impl Environment {
             let (d, ga, gb) = dist_beta(a, b, ref_a, ref_b);
             RefClearance { value: -d, grad_a: -ga, grad_b: -gb, branch: ClearanceBranch::Beta }
         }
+    }
+}
+
+impl Environment {
+    /// Is `p` at least `d_min` from every triangle? Cheaper than [`Environment::point_clearance`]:
+    /// the BVH search stops at `d_min`.
+    pub fn point_is_clear(&self, p: Vec3, d_min: f64) -> bool {
+        match self.mesh.project_local_point_with_max_dist(p, false, d_min) {
+            None => true,
+            Some(proj) => (proj.point - p).length() >= d_min,
+        }
+    }
+}
+
+/// Does the segment `a + t dir`, t ∈ [0, 1], meet the box `lo..hi`? (Slab test; `inv` is the
+/// componentwise inverse of `dir`, infinite on axes the segment is parallel to.)
+#[inline]
+fn segment_meets_box(a: Vec3, dir: Vec3, inv: Vec3, lo: Vec3, hi: Vec3) -> bool {
+    let (mut t0, mut t1) = (0.0f64, 1.0f64);
+    for k in 0..3 {
+        if dir[k] == 0.0 {
+            if a[k] < lo[k] || a[k] > hi[k] {
+                return false;
+            }
+            continue;
+        }
+        let (mut ta, mut tb) = ((lo[k] - a[k]) * inv[k], (hi[k] - a[k]) * inv[k]);
+        if ta > tb {
+            std::mem::swap(&mut ta, &mut tb);
+        }
+        t0 = t0.max(ta);
+        t1 = t1.min(tb);
+        if t0 > t1 {
+            return false;
+        }
+    }
+    true
+}
+
+impl Environment {
+    /// How many times segment `ab` crosses the mesh (every triangle it passes through counts).
+    pub fn crossings(&self, a: Vec3, b: Vec3) -> usize {
+        self.crossings_by_component(a, b).iter().map(|c| c.1).sum()
+    }
+
+    /// Crossings of segment `ab` with each connected component of the mesh, as
+    /// `(component, count)` sorted by component. A segment through an edge or a vertex would be
+    /// counted by every triangle there, so such a segment is re-aimed at a point a few µm from
+    /// `b` (deterministically) until every crossing is clean; `b` lies in free space, so the
+    /// nudge never changes its side of any surface.
+    fn crossings_by_component(&self, a: Vec3, b: Vec3) -> Vec<(u32, usize)> {
+        const NUDGES: [[f64; 3]; 4] =
+            [[0.0; 3], [3.1e-6, 1.7e-6, 2.3e-6], [-2.9e-6, 3.7e-6, -1.3e-6], [1.1e-6, -4.3e-6, 3.9e-6]];
+        let mut hits: Vec<(u32, usize)> = Vec::new();
+        for nudge in NUDGES {
+            let b = b + Vec3::from(nudge);
+            hits.clear();
+            let mut clean = true;
+            let mut bound = 0.0;
+            self.traverse_near_segment(a, b, &mut bound, |tri, id, _| {
+                if let Some((_, margin)) = super::geometry::segment_crossing(a, b, tri[0], tri[1], tri[2]) {
+                    clean &= margin > 1e-9;
+                    let c = self.component[id as usize];
+                    match hits.iter_mut().find(|h| h.0 == c) {
+                        Some(h) => h.1 += 1,
+                        None => hits.push((c, 1)),
+                    }
+                }
+                false
+            });
+            if clean {
+                break;
+            }
+        }
+        hits.sort_unstable();
+        hits
+    }
+
+    /// Are `reference` and `p` on the same side of every closed component of the mesh? On a
+    /// closed mesh, two points in one free region always are (each closed surface is crossed an
+    /// even number of times between them), so a `false` proves `p` unreachable from `reference`.
+    /// On an open soup nothing is proved and this is always `true`.
+    pub fn same_region(&self, reference: Vec3, p: Vec3) -> bool {
+        !self.stats().closed || self.crossings_by_component(reference, p).iter().all(|c| c.1 % 2 == 0)
     }
 }

@@ -7,13 +7,12 @@ use thiserror::Error;
 #[derive(Debug, Error)]
 pub enum EnvError {
     /// The file could not be opened or read.
-    #[error("{}: cannot read mesh file: {source}", path.display())]
+    #[error("{}: cannot read mesh file: {cause}", path.display())]
     Io {
         /// The mesh file.
         path: PathBuf,
         /// The operating system's reason.
-        #[source]
-        source: std::io::Error,
+        cause: std::io::Error,
     },
     /// The extension is not one of obj, stl, ply.
     #[error("{}: unknown mesh format {ext:?}; use a .obj, .stl or .ply file", path.display())]

@@ -104,6 +104,13 @@ pub fn closest_segment_segment(p1: Vec3, q1: Vec3, p2: Vec3, q2: Vec3) -> (Vec3,
 /// (Möller–Trumbore restricted to `t ∈ [0, 1]`; coplanar overlaps report `None` here and are
 /// caught by the edge distances in [`segment_triangle`]).
 pub fn segment_crosses_triangle(a: Vec3, b: Vec3, p: Vec3, q: Vec3, r: Vec3) -> Option<f64> {
+    segment_crossing(a, b, p, q, r).map(|(t, _)| t)
+}
+
+/// Like [`segment_crosses_triangle`], with the crossing's margin: the smallest barycentric
+/// coordinate of the hit point (0 on an edge or a vertex, where two triangles may both report
+/// the same crossing).
+pub fn segment_crossing(a: Vec3, b: Vec3, p: Vec3, q: Vec3, r: Vec3) -> Option<(f64, f64)> {
     let dir = b - a;
     let e1 = q - p;
     let e2 = r - p;
@@ -125,7 +132,7 @@ pub fn segment_crosses_triangle(a: Vec3, b: Vec3, p: Vec3, q: Vec3, r: Vec3) -> 
         return None;
     }
     let t = inv * e2.dot(qv);
-    (0.0..=1.0).contains(&t).then_some(t)
+    (0.0..=1.0).contains(&t).then_some((t, u.min(v).min(1.0 - u - v)))
 }
 
 /// Exact distance between segment `ab` and triangle `tri`, with the witness points
@@ -150,4 +157,35 @@ pub fn segment_triangle(a: Vec3, b: Vec3, tri: [Vec3; 3]) -> (f64, Vec3, f64, Ve
         consider(c1, s, c2);
     }
     best
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use parry3d_f64::math::Pose;
+    use parry3d_f64::query;
+    use parry3d_f64::shape::{Segment, Triangle};
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    #[test]
+    fn segment_triangle_agrees_with_parry_and_its_witnesses_realize_it() {
+        let mut rng = ChaCha8Rng::seed_from_u64(42);
+        let mut v = || Vec3::new(rng.random_range(-2.0..2.0), rng.random_range(-2.0..2.0), rng.random_range(-2.0..2.0));
+        let mut crossings = 0;
+        for _ in 0..5000 {
+            let (a, b, t0, t1, t2) = (v(), v(), v(), v(), v());
+            let (d, ps, t, pt) = segment_triangle(a, b, [t0, t1, t2]);
+            let id = Pose::IDENTITY;
+            let reference =
+                query::distance(&id, &Segment::new(a, b), &id, &Triangle::new(t0, t1, t2)).unwrap().distance;
+            assert!((d - reference).abs() < 1e-7, "{d} vs parry {reference}");
+            assert!(((ps - pt).length() - d).abs() < 1e-9);
+            assert!((a + (b - a) * t - ps).length() < 1e-9);
+            // The triangle witness lies on the triangle.
+            assert!((closest_on_triangle(pt, t0, t1, t2) - pt).length() < 1e-9);
+            crossings += usize::from(d == 0.0);
+        }
+        assert!(crossings > 100, "the sample must include crossing segments");
+    }
 }

@@ -42,7 +42,7 @@ impl MeshFormat {
 /// [`Environment::from_soup`](super::Environment::from_soup)).
 pub fn load_mesh(path: &Path) -> Result<TriangleSoup, EnvError> {
     let format = MeshFormat::from_path(path)?;
-    let io = |source| EnvError::Io { path: path.to_path_buf(), source };
+    let io = |cause| EnvError::Io { path: path.to_path_buf(), cause };
     let file = std::fs::File::open(path).map_err(io)?;
     match format {
         MeshFormat::Obj => {

@@ -36,6 +36,9 @@ pub struct MeshStats {
     pub vertices: usize,
     /// Degenerate (zero-area) triangles dropped at load.
     pub dropped_degenerate: usize,
+    /// Whether every edge is shared by exactly two triangles (by vertex position), so the mesh
+    /// separates space into an inside and an outside.
+    pub closed: bool,
     /// Smallest corner of the mesh's axis-aligned bounding box.
     pub bounds_min: [f64; 3],
     /// Largest corner of the mesh's axis-aligned bounding box.
@@ -46,6 +49,8 @@ pub struct MeshStats {
 #[derive(Clone)]
 pub struct Environment {
     pub(crate) mesh: TriMesh,
+    /// Connected component (by shared edges) of each triangle; used by the region test.
+    pub(crate) component: Vec<u32>,
     stats: MeshStats,
     source: PathBuf,
 }
@@ -99,10 +104,13 @@ impl Environment {
             triangles: mesh.indices().len(),
             vertices: n,
             dropped_degenerate: dropped,
+            closed: false,
             bounds_min: aabb.mins.to_array(),
             bounds_max: aabb.maxs.to_array(),
         };
-        Ok(Environment { mesh, stats, source: source.to_path_buf() })
+        let (closed, component) = topology(&soup.vertices, mesh.indices());
+        let stats = MeshStats { closed, ..stats };
+        Ok(Environment { mesh, component, stats, source: source.to_path_buf() })
     }
 
     /// Loads a mesh file (by extension) and builds the environment.
@@ -140,4 +148,40 @@ impl Environment {
             triangles: self.mesh.indices().iter().map(|t| t.map(u64::from)).collect(),
         }
     }
+}
+
+/// Whether every edge is used by exactly two triangles (vertices identified by position, since
+/// files often repeat a vertex per face), and the connected component of each triangle.
+fn topology(vertices: &[[f64; 3]], triangles: &[[u32; 3]]) -> (bool, Vec<u32>) {
+    use std::collections::HashMap;
+    let mut id: HashMap<[u64; 3], u32> = HashMap::with_capacity(vertices.len());
+    let canon: Vec<u32> = vertices
+        .iter()
+        .map(|v| {
+            let next = id.len() as u32;
+            *id.entry(v.map(|c| (c + 0.0).to_bits())).or_insert(next)
+        })
+        .collect();
+    // Union-find over triangles sharing an edge.
+    let mut parent: Vec<u32> = (0..triangles.len() as u32).collect();
+    fn find(p: &mut [u32], mut x: u32) -> u32 {
+        while p[x as usize] != x {
+            p[x as usize] = p[p[x as usize] as usize];
+            x = p[x as usize];
+        }
+        x
+    }
+    let mut edges: HashMap<(u32, u32), (u32, u32)> = HashMap::with_capacity(triangles.len() * 3 / 2);
+    for (ti, t) in triangles.iter().enumerate() {
+        for k in 0..3 {
+            let (a, b) = (canon[t[k] as usize], canon[t[(k + 1) % 3] as usize]);
+            let e = edges.entry((a.min(b), a.max(b))).or_insert((0, ti as u32));
+            e.0 += 1;
+            let (ra, rb) = (find(&mut parent, e.1), find(&mut parent, ti as u32));
+            parent[ra.max(rb) as usize] = ra.min(rb);
+        }
+    }
+    let closed = edges.values().all(|&(c, _)| c == 2);
+    let component = (0..triangles.len() as u32).map(|t| find(&mut parent, t)).collect();
+    (closed, component)
 }

@@ -1,5 +1,121 @@
-//! The probabilistic roadmap (section III-B), its query and Algorithm 1's refinement (III-C).
+//! The probabilistic roadmap (section III-B), its query (III-C) and Algorithm 1's refinement.
+//!
+//! [`find_path`] is the whole first half of the planner: build (or reuse) a roadmap, query it,
+//! densify on failure, refine the pre-path.
 
+mod graph;
+mod refine;
+mod sampler;
+mod search;
 mod settings;
 
+pub use graph::{Disconnected, Edge, EdgeStatus, NodeId, PrePath, Roadmap};
+pub use refine::{path_length, refine, subdivide};
 pub use settings::{EdgeChecking, RoadmapSettings};
+
+use crate::env::Vec3;
+use crate::scenario::Scenario;
+use std::time::Instant;
+use thiserror::Error;
+
+/// Errors of the roadmap layer.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum RoadmapError {
+    /// No pre-path even after densifying to the cap.
+    #[error("no path after trying {nodes} roadmap nodes ({draws} samples drawn): {why}")]
+    NoPath {
+        /// Nodes in the roadmap at the last attempt.
+        nodes: usize,
+        /// Samples drawn in all.
+        draws: usize,
+        /// Which side is disconnected.
+        why: Disconnected,
+    },
+}
+
+/// The outcome of the roadmap stage: the pre-path, the refined path, and what it cost.
+#[derive(Debug, Clone)]
+pub struct PathResult {
+    /// Q, start first, goal last.
+    pub prepath: PrePath,
+    /// Algorithm 1's refined path, start first, goal last.
+    pub refined: Vec<Vec3>,
+    /// Seconds spent sampling, connecting and densifying.
+    pub build_s: f64,
+    /// Seconds spent in queries (A* and lazy edge checks).
+    pub query_s: f64,
+    /// Seconds spent refining.
+    pub refine_s: f64,
+    /// Densification rounds that were needed.
+    pub densify_rounds: usize,
+}
+
+/// Builds the scenario's roadmap from `seed`, finds and refines a path from start to goal,
+/// densifying (doubling the nodes, up to `max_nodes_factor × prm_nodes`) while no path exists.
+/// The roadmap is returned too, for display or further queries.
+pub fn find_path(scenario: &Scenario, seed: u64) -> (Roadmap, Result<PathResult, RoadmapError>) {
+    let set = &scenario.settings;
+    let t0 = Instant::now();
+    let mut map = Roadmap::build(
+        &scenario.env,
+        (set.bounds_min, set.bounds_max),
+        Some(Vec3::from(set.start)),
+        set.d_min,
+        set.prm_nodes,
+        &set.roadmap,
+        seed,
+    );
+    let mut build_s = t0.elapsed().as_secs_f64();
+    let result = query_densifying(scenario, &mut map, Vec3::from(set.start), Vec3::from(set.goal), &mut build_s);
+    (map, result)
+}
+
+/// Queries `map`, densifying it on failure; see [`find_path`].
+pub fn query_densifying(
+    scenario: &Scenario,
+    map: &mut Roadmap,
+    start: Vec3,
+    goal: Vec3,
+    build_s: &mut f64,
+) -> Result<PathResult, RoadmapError> {
+    let set = &scenario.settings;
+    let env = &scenario.env;
+    if set.roadmap.same_region_only && !env.same_region(start, goal) {
+        return Err(RoadmapError::NoPath {
+            nodes: map.nodes().len(),
+            draws: map.draws(),
+            why: Disconnected::Separated,
+        });
+    }
+    let mut query_s = 0.0;
+    let mut rounds = 0;
+    loop {
+        let t = Instant::now();
+        let q = map.query(env, start, goal);
+        query_s += t.elapsed().as_secs_f64();
+        match q {
+            Ok(prepath) => {
+                let t = Instant::now();
+                let refined = refine(env, &prepath.points, set.d_min, set.roadmap.d_incr(set.d_min));
+                let refine_s = t.elapsed().as_secs_f64();
+                return Ok(PathResult {
+                    prepath,
+                    refined,
+                    build_s: *build_s,
+                    query_s,
+                    refine_s,
+                    densify_rounds: rounds,
+                });
+            }
+            Err(why) => {
+                let t = Instant::now();
+                let added = map.densify(env, set.prm_nodes);
+                *build_s += t.elapsed().as_secs_f64();
+                if added == 0 {
+                    return Err(RoadmapError::NoPath { nodes: map.nodes().len(), draws: map.draws(), why });
+                }
+                rounds += 1;
+            }
+        }
+    }
+}

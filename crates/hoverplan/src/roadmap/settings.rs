@@ -28,6 +28,9 @@ pub struct RoadmapSettings {
     pub max_draws_per_node: usize,
     /// Algorithm 1's subdivision length d_incr in m; `None` means d_min / 2.
     pub d_incr: Option<f64>,
+    /// On a closed mesh, reject samples on the other side of the surface from the start (they
+    /// can never join its path). No effect on open triangle soups.
+    pub same_region_only: bool,
 }
 
 impl Default for RoadmapSettings {
@@ -39,6 +42,7 @@ impl Default for RoadmapSettings {
             max_nodes_factor: 8.0,
             max_draws_per_node: 1000,
             d_incr: None,
+            same_region_only: true,
         }
     }
 }

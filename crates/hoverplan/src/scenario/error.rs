@@ -8,13 +8,12 @@ use thiserror::Error;
 #[derive(Debug, Error)]
 pub enum ScenarioError {
     /// The scenario file could not be read.
-    #[error("{}: cannot read scenario file: {source}", path.display())]
+    #[error("{}: cannot read scenario file: {cause}", path.display())]
     Io {
         /// The scenario file.
         path: PathBuf,
         /// The operating system's reason.
-        #[source]
-        source: std::io::Error,
+        cause: std::io::Error,
     },
     /// Neither .toml nor .json.
     #[error("{}: unknown scenario format; use a .toml or .json file, or a built-in name ({})", path.display(), super::builtin::NAMES.join(", "))]

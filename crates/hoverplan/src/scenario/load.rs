@@ -20,7 +20,16 @@ pub struct Scenario {
 
 /// Formats a point as `(x, y, z)` for messages.
 pub fn fmt_point(p: [f64; 3]) -> String {
-    format!("({}, {}, {})", p[0], p[1], p[2])
+    let c = p.map(|x| {
+        let s = format!("{x:.3}");
+        let s = if s.contains('.') { s.trim_end_matches('0').trim_end_matches('.').to_string() } else { s };
+        if s == "-0" {
+            "0".to_string()
+        } else {
+            s
+        }
+    });
+    format!("({}, {}, {})", c[0], c[1], c[2])
 }
 
 impl Scenario {
@@ -39,7 +48,7 @@ impl Scenario {
         Some(
             Environment::from_soup(&soup, Path::new(&source))
                 .map_err(ScenarioError::from)
-                .and_then(|env| Self::from_parts(settings, env, name.to_string(), PathBuf::from(source))),
+                .and_then(|env| Self::from_parts(settings, env, name.to_string(), PathBuf::from(source), name)),
         )
     }
 
@@ -50,7 +59,7 @@ impl Scenario {
             if !path.exists() {
                 return Err(ScenarioError::Io {
                     path: path.to_path_buf(),
-                    source: std::io::Error::new(
+                    cause: std::io::Error::new(
                         std::io::ErrorKind::NotFound,
                         format!("no such file, and not a built-in scenario ({})", builtin::NAMES.join(", ")),
                     ),
@@ -59,7 +68,7 @@ impl Scenario {
             return Err(ScenarioError::UnknownFormat { path: path.to_path_buf() });
         }
         let text =
-            std::fs::read_to_string(path).map_err(|source| ScenarioError::Io { path: path.to_path_buf(), source })?;
+            std::fs::read_to_string(path).map_err(|cause| ScenarioError::Io { path: path.to_path_buf(), cause })?;
         let parse_err = |message: String| ScenarioError::Parse { path: path.to_path_buf(), message };
         let settings: ScenarioSettings = if ext == "toml" {
             toml::from_str(&text).map_err(|e| parse_err(e.to_string().trim_end().to_string()))?
@@ -75,18 +84,19 @@ impl Scenario {
             .name
             .clone()
             .unwrap_or_else(|| path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default());
-        Self::from_parts(settings, env, name, mesh_path)
+        Self::from_parts(settings, env, name, mesh_path, &source_name)
     }
 
-    /// Assembles and validates a scenario from settings and an environment.
+    /// Assembles and validates a scenario from settings and an environment; `source_name` (the
+    /// scenario file or built-in name) prefixes validation errors.
     pub fn from_parts(
         settings: ScenarioSettings,
         env: Environment,
         name: String,
         mesh_source: PathBuf,
+        source_name: &str,
     ) -> Result<Self, ScenarioError> {
-        let source_name =
-            if mesh_source.starts_with("builtin:") { name.clone() } else { mesh_source.display().to_string() };
+        let source_name = source_name.to_string();
         validate_settings(&settings, &source_name)?;
         let s = Scenario { settings, env, name, mesh_source };
         for (field, p) in [("start", s.settings.start), ("goal", s.settings.goal)] {

@@ -1,0 +1,24 @@
+//! One module per command.
+
+mod roadmap;
+mod scenario;
+
+use crate::args::{Cli, Command};
+use std::process::ExitCode;
+
+/// Runs the parsed command; `Err` means bad input (exit 2).
+pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
+    match cli.command {
+        Command::Scenario(c) => scenario::run(c),
+        Command::Roadmap(a) => roadmap::run(a),
+    }
+}
+
+/// Runs `f` on a pool of `threads` workers (all cores when `None`).
+pub fn with_threads<T: Send>(threads: Option<usize>, f: impl FnOnce() -> T + Send) -> anyhow::Result<T> {
+    match threads {
+        None => Ok(f()),
+        Some(0) => anyhow::bail!("--threads must be at least 1"),
+        Some(n) => Ok(rayon::ThreadPoolBuilder::new().num_threads(n).build()?.install(f)),
+    }
+}

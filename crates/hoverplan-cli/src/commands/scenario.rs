@@ -1,0 +1,68 @@
+//! `hoverplan scenario list | export | check`.
+
+use crate::args::{MeshFormatArg, ScenarioCommand};
+use hoverplan::env::MeshFormat;
+use hoverplan::scenario::{builtin, fmt_point, Scenario};
+use std::process::ExitCode;
+
+pub fn run(cmd: ScenarioCommand) -> anyhow::Result<ExitCode> {
+    match cmd {
+        ScenarioCommand::List => list(),
+        ScenarioCommand::Export { name, dir, format } => {
+            let s = Scenario::resolve(&name)?;
+            let format = match format {
+                MeshFormatArg::Obj => MeshFormat::Obj,
+                MeshFormatArg::Stl => MeshFormat::Stl,
+                MeshFormatArg::Ply => MeshFormat::Ply,
+            };
+            let (mesh, toml) =
+                s.export(&dir, format).map_err(|e| anyhow::anyhow!("cannot write to {}: {e}", dir.display()))?;
+            println!("wrote {} and {}", mesh.display(), toml.display());
+            Ok(ExitCode::SUCCESS)
+        }
+        ScenarioCommand::Check { scenario } => {
+            let s = Scenario::resolve(&scenario)?;
+            let st = s.env.stats();
+            println!("scenario      {}", s.name);
+            println!("mesh          {}", s.mesh_source.display());
+            println!("triangles     {} ({} degenerate dropped)", st.triangles, st.dropped_degenerate);
+            println!("mesh bounds   {} .. {}", fmt_point(st.bounds_min), fmt_point(st.bounds_max));
+            let set = &s.settings;
+            println!("sampling box  {} .. {}", fmt_point(set.bounds_min), fmt_point(set.bounds_max));
+            println!("start         {}  clearance {:.3} m", fmt_point(set.start), s.start_clearance());
+            println!("goal          {}  clearance {:.3} m", fmt_point(set.goal), s.goal_clearance());
+            println!(
+                "d_min {} m, prm_nodes {}, N {}, tf {} s, seed {}",
+                set.d_min, set.prm_nodes, set.horizon_steps, set.final_time, set.seed
+            );
+            if st.dropped_degenerate > 0 {
+                eprintln!("warning: {} degenerate (zero-area) triangles were dropped", st.dropped_degenerate);
+            }
+            println!("usable");
+            Ok(ExitCode::SUCCESS)
+        }
+    }
+}
+
+fn list() -> anyhow::Result<ExitCode> {
+    println!(
+        "{:<10} {:>9}  {:<36} {:>5} {:>6} {:>6} {:>6}",
+        "name", "triangles", "sampling box (m)", "nodes", "N", "tf (s)", "d_min"
+    );
+    for name in builtin::NAMES {
+        let s = Scenario::resolve(name)?;
+        let set = &s.settings;
+        let bx = format!("{} .. {}", fmt_point(set.bounds_min), fmt_point(set.bounds_max));
+        println!(
+            "{:<10} {:>9}  {:<36} {:>5} {:>6} {:>6} {:>6}",
+            name,
+            s.env.stats().triangles,
+            bx,
+            set.prm_nodes,
+            set.horizon_steps,
+            set.final_time,
+            set.d_min
+        );
+    }
+    Ok(ExitCode::SUCCESS)
+}

@@ -1,0 +1,106 @@
+//! The `hoverplan` binary: outputs and exit codes (0 ok, 1 no plan or path, 2 bad input).
+
+use std::process::{Command, Output};
+
+fn hoverplan(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_hoverplan")).args(args).output().expect("the binary runs")
+}
+
+fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+#[test]
+fn scenario_list_shows_the_four_builtins() {
+    let o = hoverplan(&["scenario", "list"]);
+    assert_eq!(o.status.code(), Some(0));
+    let out = stdout(&o);
+    for (name, tris) in [("simple", "256"), ("maze", "1240"), ("twostorey", "2308"), ("cave", "65536")] {
+        let line = out.lines().find(|l| l.starts_with(name)).unwrap_or_else(|| panic!("{name} missing:\n{out}"));
+        assert!(line.contains(tris), "{line}");
+    }
+}
+
+#[test]
+fn export_then_check_round_trips_and_bad_input_exits_2() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path().to_str().unwrap();
+    let o = hoverplan(&["scenario", "export", "maze", d]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let toml = dir.path().join("maze.toml");
+    let o = hoverplan(&["scenario", "check", toml.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(stdout(&o).contains("1240"), "{}", stdout(&o));
+
+    // A start inside the wall: exit 2, naming the field and the clearance.
+    let text = std::fs::read_to_string(&toml).unwrap().replace("start = [2.0, 2.0, 1.5]", "start = [4.0, 2.0, 1.5]");
+    let bad = dir.path().join("bad.toml");
+    std::fs::write(&bad, text).unwrap();
+    let o = hoverplan(&["scenario", "check", bad.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("start = (4, 2, 1.5)") && stderr(&o).contains("closer than d_min"), "{}", stderr(&o));
+
+    // A missing file and a broken mesh.
+    let o = hoverplan(&["scenario", "check", "does-not-exist.toml"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("does-not-exist.toml"));
+    std::fs::write(dir.path().join("maze.obj"), "v 0 0 0\nf 1 2 3\n").unwrap();
+    let o = hoverplan(&["scenario", "check", toml.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("maze.obj") && stderr(&o).contains("line 2"), "{}", stderr(&o));
+}
+
+#[test]
+fn usage_errors_exit_2() {
+    assert_eq!(hoverplan(&["scenario", "frobnicate"]).status.code(), Some(2));
+    assert_eq!(hoverplan(&[]).status.code(), Some(2));
+}
+
+#[test]
+fn roadmap_writes_its_json_contract_and_exit_codes() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("roadmap.json");
+    let o = hoverplan(&["roadmap", "simple", "--seed", "3", "--out", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    assert_eq!(v["status"], "success");
+    for key in ["nodes", "edges", "prepath", "refined_path"] {
+        assert!(v[key].as_array().is_some_and(|a| !a.is_empty()), "{key}");
+    }
+    assert_eq!(v["node_count"].as_u64(), Some(v["nodes"].as_array().unwrap().len() as u64));
+    for key in ["build", "query", "refine"] {
+        assert!(v["timings_s"][key].as_f64().is_some_and(|t| t >= 0.0), "{key}");
+    }
+    assert_eq!(v["refined_path"][0], serde_json::json!([2.0, 2.0, 1.5]));
+
+    // A goal sealed inside a closed box: exit 1, status no_path, and the file still written.
+    let o = hoverplan(&["scenario", "export", "simple", dir.path().to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0));
+    let toml = dir.path().join("simple.toml");
+    let mut obj = std::fs::read_to_string(dir.path().join("simple.obj")).unwrap();
+    let base = obj.lines().filter(|l| l.starts_with("v ")).count();
+    for k in 0..8 {
+        let (x, y, z) = (
+            if k & 1 == 0 { 13.0 } else { 15.0 },
+            if k & 2 == 0 { 1.0 } else { 3.0 },
+            if k & 4 == 0 { 0.5 } else { 2.5 },
+        );
+        obj.push_str(&format!("v {x} {y} {z}\n"));
+    }
+    for f in [[0, 2, 3, 1], [4, 5, 7, 6], [0, 1, 5, 4], [2, 6, 7, 3], [0, 4, 6, 2], [1, 3, 7, 5]] {
+        let i = |k: usize| base + 1 + f[k];
+        obj.push_str(&format!("f {} {} {}\nf {} {} {}\n", i(0), i(1), i(2), i(0), i(2), i(3)));
+    }
+    std::fs::write(dir.path().join("simple.obj"), obj).unwrap();
+    let o = hoverplan(&["roadmap", toml.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1), "{}{}", stdout(&o), stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    assert_eq!(v["status"], "no_path");
+    assert!(stdout(&o).contains("other side"), "{}", stdout(&o));
+
+    assert_eq!(hoverplan(&["roadmap", "nowhere.toml"]).status.code(), Some(2));
+}

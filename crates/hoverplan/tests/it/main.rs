@@ -1,0 +1,5 @@
+//! Integration tests of the hoverplan library, in one binary.
+
+mod loaders;
+mod roadmap;
+mod scenarios;
