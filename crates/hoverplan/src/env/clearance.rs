@@ -79,7 +79,15 @@ impl Environment {
 
     /// distα(L_ab) with its witness points.
     pub fn segment_clearance(&self, a: Vec3, b: Vec3) -> SegmentClearance {
-        self.segment_clearance_within(a, b, f64::MAX).expect("an unbounded query always finds the mesh")
+        // The mesh has at least one triangle, so an unbounded query always finds one.
+        self.segment_clearance_within(a, b, f64::MAX).unwrap_or_else(|| {
+            let (distance, on_segment, t, on_mesh) = self
+                .triangles()
+                .map(|tri| super::geometry::segment_triangle(a, b, tri))
+                .min_by(|x, y| x.0.total_cmp(&y.0))
+                .expect("an environment has at least one triangle");
+            SegmentClearance { distance, on_segment, t, on_mesh }
+        })
     }
 
     /// distα(L_ab) when it is at most `max_dist`, `None` when the segment is farther than that
@@ -91,7 +99,14 @@ impl Environment {
     /// This is exact and much cheaper than GJK for long segments among many triangles.
     pub fn segment_clearance_within(&self, a: Vec3, b: Vec3, max_dist: f64) -> Option<SegmentClearance> {
         let mut best: Option<SegmentClearance> = None;
-        let mut bound = max_dist;
+        // The end point's clearance bounds the segment's from above: starting from it prunes
+        // most of the tree at once instead of descending it all with an infinite bound.
+        let mut bound = if max_dist.is_finite() && max_dist < 1.0 {
+            max_dist
+        } else {
+            // Slightly above the end point's clearance, so rounding cannot prune its triangle.
+            max_dist.min(self.point_clearance(a).min(self.point_clearance(b)) * (1.0 + 1e-9) + 1e-12)
+        };
         self.traverse_near_segment(a, b, &mut bound, |tri, _, bound| {
             let (d, ps, t, pt) = super::geometry::segment_triangle(a, b, tri);
             if d <= *bound {

@@ -75,9 +75,10 @@ impl Edge {
 
 /// A probabilistic roadmap over one environment. Keep it to answer further queries without
 /// rebuilding; [`Roadmap::densify`] adds nodes when a query fails.
-#[derive(Debug)]
 pub struct Roadmap {
     nodes: Vec<Vec3>,
+    /// kNN index over `nodes`, rebuilt whenever nodes are added.
+    tree: Option<ImmutableKdTree<f64, 3>>,
     edges: Vec<Edge>,
     adjacency: Vec<Vec<(u32, u32)>>,
     settings: RoadmapSettings,
@@ -136,6 +137,12 @@ impl std::fmt::Display for Disconnected {
     }
 }
 
+impl std::fmt::Debug for Roadmap {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Roadmap").field("nodes", &self.nodes.len()).field("edges", &self.edges.len()).finish()
+    }
+}
+
 impl Roadmap {
     /// Samples `nodes` collision-free nodes in `bounds` from `seed` and joins each to its k nearest
     /// neighbours (checking the edges now in eager mode). With `region` (normally the start) and
@@ -151,6 +158,7 @@ impl Roadmap {
     ) -> Self {
         let mut map = Roadmap {
             nodes: Vec::new(),
+            tree: None,
             edges: Vec::new(),
             adjacency: Vec::new(),
             settings: settings.clone(),
@@ -209,21 +217,18 @@ impl Roadmap {
         found.into_iter().filter(|r| Some(r.item) != skip).map(|r| (r.item, r.distance.sqrt())).collect()
     }
 
-    fn tree(&self) -> Option<ImmutableKdTree<f64, 3>> {
-        let pts: Vec<[f64; 3]> = self.nodes.iter().map(|p| p.to_array()).collect();
-        ImmutableKdTree::new_from_slice(&pts).ok()
-    }
-
     /// Rebuilds the kNN edge set over all nodes, keeping known statuses, and checks every edge in
     /// eager mode (in parallel; the outcome does not depend on the thread count).
     fn connect(&mut self, env: &Environment) {
         let known: BTreeMap<(u32, u32), u8> =
             self.edges.iter().map(|e| ((e.a.0, e.b.0), e.status.load(Ordering::Relaxed))).collect();
         let mut pairs: BTreeMap<(u32, u32), f64> = BTreeMap::new();
-        if let Some(tree) = self.tree() {
+        let pts: Vec<[f64; 3]> = self.nodes.iter().map(|p| p.to_array()).collect();
+        self.tree = ImmutableKdTree::new_from_slice(&pts).ok();
+        if let Some(tree) = &self.tree {
             let lists: Vec<Vec<(u32, f64)>> = (0..self.nodes.len())
                 .into_par_iter()
-                .map(|i| self.nearest(&tree, self.nodes[i], Some(i as u32)))
+                .map(|i| self.nearest(tree, self.nodes[i], Some(i as u32)))
                 .collect();
             for (i, list) in lists.into_iter().enumerate() {
                 for (j, d) in list {
@@ -280,8 +285,7 @@ impl Roadmap {
         };
         // Query edges: start and goal to their k nearest nodes, and to each other when either is
         // among the other's k nearest (within the radius, if set).
-        let tree = self.tree();
-        let near = |p: Vec3| tree.as_ref().map(|t| self.nearest(t, p, None)).unwrap_or_default();
+        let near = |p: Vec3| self.tree.as_ref().map(|t| self.nearest(t, p, None)).unwrap_or_default();
         let (near_s, near_g) = (near(start), near(goal));
         let sg = (goal - start).length();
         let k = self.settings.k_neighbors;
