@@ -7,5 +7,8 @@
 pub mod atomic;
 pub mod env;
 pub mod model;
+pub mod nlp;
+pub mod plan;
 pub mod roadmap;
 pub mod scenario;
+pub mod verify;

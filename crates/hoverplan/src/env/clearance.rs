@@ -121,6 +121,24 @@ impl Environment {
         best
     }
 
+    /// Every triangle within `max_dist` of segment `ab`, with its own closest pair, sorted by
+    /// distance then triangle index. The segment–mesh distance is the minimum of these smooth
+    /// pieces; constraining each piece separately is what lets an optimizer move a segment past a
+    /// kink where the nearest triangle changes.
+    pub fn segment_triangles_within(&self, a: Vec3, b: Vec3, max_dist: f64) -> Vec<(u32, SegmentClearance)> {
+        let mut out = Vec::new();
+        let mut bound = max_dist;
+        self.traverse_near_segment(a, b, &mut bound, |tri, id, bound| {
+            let (d, ps, t, pt) = super::geometry::segment_triangle(a, b, tri);
+            if d <= *bound {
+                out.push((id, SegmentClearance { distance: d, on_segment: ps, t, on_mesh: pt }));
+            }
+            false
+        });
+        out.sort_by(|x, y| x.1.distance.total_cmp(&y.1.distance).then(x.0.cmp(&y.0)));
+        out
+    }
+
     /// Visits the triangles whose BVH boxes, inflated by `*bound`, the segment `ab` meets;
     /// `visit` may shrink the bound and returns `true` to stop the traversal.
     fn traverse_near_segment(

@@ -118,6 +118,18 @@ pub fn rk4_step(p: &VehicleParams, y: &State, u: &Control, h: f64) -> State {
     rk4_combine(y, h, [&k1, &k2, &k3, &k4])
 }
 
+/// The sub-step states of one interval without sensitivities (for merit evaluations).
+pub fn rk4_states(p: &VehicleParams, y0: &State, u: &Control, h: f64, substeps: usize) -> Vec<State> {
+    let dt = h / substeps.max(1) as f64;
+    let mut out = Vec::with_capacity(substeps + 1);
+    out.push(*y0);
+    for _ in 0..substeps.max(1) {
+        let y = *out.last().expect("non-empty");
+        out.push(rk4_step(p, &y, u, dt));
+    }
+    out
+}
+
 /// Propagates one tangent direction (a column of the Jacobian) through an RK4 step whose stage
 /// linearizations are `lin`.
 #[inline]

@@ -207,5 +207,6 @@ fn validate_settings(s: &ScenarioSettings, src: &str) -> Result<(), ScenarioErro
     s.vehicle.validate().map_err(model_err)?;
     s.integrator.validate().map_err(model_err)?;
     s.roadmap.validate().map_err(|(field, value)| invalid(src, field, value, "invalid roadmap setting"))?;
+    s.solver.validate().map_err(|(field, value)| invalid(src, field, value, "invalid solver setting"))?;
     Ok(())
 }

@@ -1,8 +1,10 @@
 //! The scenario file's schema. Its keys are a public contract: `mesh`, `bounds_min`,
 //! `bounds_max`, `start`, `goal`, `d_min`, `prm_nodes`, `horizon_steps`, `final_time`, optional
-//! `seed` and `name`, and the optional sections `[vehicle]`, `[integrator]` and `[roadmap]`.
+//! `seed` and `name`, and the optional sections `[vehicle]`, `[integrator]`, `[roadmap]` and
+//! `[solver]`.
 
 use crate::model::{IntegratorSettings, VehicleParams};
+use crate::nlp::SolverSettings;
 use crate::roadmap::RoadmapSettings;
 use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
@@ -44,4 +46,7 @@ pub struct ScenarioSettings {
     /// Roadmap construction and refinement.
     #[serde(default)]
     pub roadmap: RoadmapSettings,
+    /// The NLP and its SQP solver.
+    #[serde(default)]
+    pub solver: SolverSettings,
 }

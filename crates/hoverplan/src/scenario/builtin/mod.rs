@@ -51,6 +51,7 @@ fn settings(
         vehicle: Default::default(),
         integrator: Default::default(),
         roadmap: Default::default(),
+        solver: Default::default(),
     }
 }
 

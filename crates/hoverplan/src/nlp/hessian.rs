@@ -1,0 +1,171 @@
+//! The SQP's Hessian: the exact cost Hessian plus the dynamics' curvature, one 13 × 13 block per
+//! shooting interval on z_i = (y_{i−1}, u_i), made positive semidefinite.
+//!
+//! The Lagrangian separates over the intervals: L = J + Σ λ_iᵀ (Φ(y_{i−1}, u_i) − y_i) + …, so
+//! its Hessian is the sum of the blocks ∇²_z(λ_iᵀ Φ). Each block is the forward difference of
+//! the exact gradient Φ_zᵀ λ_i (the sensitivities are exact, so only the second derivative is
+//! differenced), symmetrized, and projected onto the positive semidefinite cone by a Jacobi
+//! eigendecomposition so every QP stays convex. The collision constraints' curvature is left
+//! out: they are only piecewise smooth.
+
+use super::transcription::Transcription;
+use crate::model::{rk4_interval, NU, NY};
+use rayon::prelude::*;
+
+const NZ: usize = NY + NU;
+type Block = [[f64; NZ]; NZ];
+
+/// Columns of z_i in x (None for y_0, which is fixed).
+fn cols(tr: &Transcription, i: usize) -> [Option<usize>; NZ] {
+    let y = tr.y_col(i - 1);
+    let u = tr.u_col(i);
+    std::array::from_fn(|k| if k < NY { y.map(|c| c + k) } else { Some(u + k - NY) })
+}
+
+/// ∇_z (λᵀ Φ) at z = (y, u).
+fn grad(tr: &Transcription, z: &[f64; NZ], lambda: &[f64]) -> [f64; NZ] {
+    let y: [f64; NY] = std::array::from_fn(|k| z[k]);
+    let u: [f64; NU] = std::array::from_fn(|k| z[NY + k]);
+    let r = rk4_interval(tr.params, &y, &u, tr.h, tr.substeps);
+    let j = r.end_jacobian();
+    std::array::from_fn(|c| (0..NY).map(|r| lambda[r] * if c < NY { j.dy[r][c] } else { j.du[r][c - NY] }).sum())
+}
+
+/// The PSD part of a symmetric matrix (negative eigenvalues set to zero), by cyclic Jacobi.
+fn psd_part(mut a: Block) -> Block {
+    let mut v = [[0.0; NZ]; NZ];
+    for (k, row) in v.iter_mut().enumerate() {
+        row[k] = 1.0;
+    }
+    for _sweep in 0..50 {
+        let off: f64 = (0..NZ)
+            .flat_map(|p| (0..NZ).filter(move |&q| q != p).map(move |q| (p, q)))
+            .map(|(p, q)| a[p][q] * a[p][q])
+            .sum();
+        let diag: f64 = (0..NZ).map(|p| a[p][p] * a[p][p]).sum();
+        if off <= 1e-24 * diag.max(1e-300) {
+            break;
+        }
+        for p in 0..NZ {
+            for q in p + 1..NZ {
+                if a[p][q].abs() < 1e-300 {
+                    continue;
+                }
+                let theta = (a[q][q] - a[p][p]) / (2.0 * a[p][q]);
+                let t = theta.signum() / (theta.abs() + (theta * theta + 1.0).sqrt());
+                let t = if theta == 0.0 { 1.0 } else { t };
+                let c = 1.0 / (t * t + 1.0).sqrt();
+                let s = t * c;
+                for k in 0..NZ {
+                    let (akp, akq) = (a[k][p], a[k][q]);
+                    a[k][p] = c * akp - s * akq;
+                    a[k][q] = s * akp + c * akq;
+                }
+                for k in 0..NZ {
+                    let (apk, aqk) = (a[p][k], a[q][k]);
+                    a[p][k] = c * apk - s * aqk;
+                    a[q][k] = s * apk + c * aqk;
+                }
+                for row in v.iter_mut() {
+                    let (vkp, vkq) = (row[p], row[q]);
+                    row[p] = c * vkp - s * vkq;
+                    row[q] = s * vkp + c * vkq;
+                }
+            }
+        }
+    }
+    let mut out = [[0.0; NZ]; NZ];
+    for k in 0..NZ {
+        let l = a[k][k].max(0.0);
+        if l == 0.0 {
+            continue;
+        }
+        for p in 0..NZ {
+            for q in 0..NZ {
+                out[p][q] += l * v[p][k] * v[q][k];
+            }
+        }
+    }
+    out
+}
+
+/// The dynamics' curvature blocks at x with defect multipliers `lambda` (10 per interval), as
+/// upper-triangle triplets in x's columns.
+pub(crate) fn dynamics_curvature(tr: &Transcription, x: &[f64], lambda: &[f64]) -> Vec<(usize, usize, f64)> {
+    let blocks: Vec<Block> = (1..=tr.n)
+        .into_par_iter()
+        .map(|i| {
+            let l = &lambda[10 * (i - 1)..10 * i];
+            if l.iter().all(|v| *v == 0.0) {
+                return [[0.0; NZ]; NZ];
+            }
+            let (y, u) = (tr.state(x, i - 1), tr.control(x, i));
+            let z: [f64; NZ] = std::array::from_fn(|k| if k < NY { y[k] } else { u[k - NY] });
+            let mut h = [[0.0; NZ]; NZ];
+            let g0 = grad(tr, &z, l);
+            for k in 0..NZ {
+                let eps = 1e-6 * (1.0 + z[k].abs());
+                let mut zp = z;
+                zp[k] += eps;
+                let gp = grad(tr, &zp, l);
+                for r in 0..NZ {
+                    h[r][k] = (gp[r] - g0[r]) / eps;
+                }
+            }
+            for p in 0..NZ {
+                for q in p + 1..NZ {
+                    let s = 0.5 * (h[p][q] + h[q][p]);
+                    h[p][q] = s;
+                    h[q][p] = s;
+                }
+            }
+            psd_part(h)
+        })
+        .collect();
+    let mut out = Vec::new();
+    for i in 1..=tr.n {
+        let c = cols(tr, i);
+        let b = &blocks[i - 1];
+        for p in 0..NZ {
+            for q in 0..NZ {
+                if let (Some(cp), Some(cq)) = (c[p], c[q]) {
+                    if cp <= cq && b[p][q] != 0.0 {
+                        out.push((cp, cq, b[p][q]));
+                    }
+                }
+            }
+        }
+    }
+    out
+}
+
+/// dᵀ H d for H given by its upper-triangle triplets (repeated entries add).
+pub(crate) fn quad_form(upper: &[(usize, usize, f64)], d: &[f64]) -> f64 {
+    upper.iter().map(|&(r, c, v)| if r == c { v * d[r] * d[r] } else { 2.0 * v * d[r] * d[c] }).sum()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn psd_part_keeps_psd_matrices_and_drops_negative_directions() {
+        // A = Q diag(3, -2, 1, 0, …) Qᵀ for a rotation Q in the (0, 1) and (2, 5) planes.
+        let mut a = [[0.0; NZ]; NZ];
+        let (c, s) = (0.6f64, 0.8f64);
+        let d = [3.0, -2.0, 1.0];
+        // Rotation in the (0, 1) plane of diag(3, -2).
+        a[0][0] = c * c * d[0] + s * s * d[1];
+        a[1][1] = s * s * d[0] + c * c * d[1];
+        a[0][1] = c * s * (d[0] - d[1]);
+        a[1][0] = a[0][1];
+        a[2][2] = d[2];
+        let p = psd_part(a);
+        // Expected: only the eigenvalue 3 along (c, s) survives in the (0, 1) plane.
+        assert!((p[0][0] - 3.0 * c * c).abs() < 1e-12);
+        assert!((p[1][1] - 3.0 * s * s).abs() < 1e-12);
+        assert!((p[0][1] - 3.0 * c * s).abs() < 1e-12);
+        assert!((p[2][2] - 1.0).abs() < 1e-12);
+        assert!(p[3][3].abs() < 1e-12);
+    }
+}

@@ -1,0 +1,12 @@
+//! The NLP (section III-D): the multiple-shooting transcription, the QP subproblem and our SQP
+//! solver.
+
+mod hessian;
+pub mod qp;
+mod settings;
+pub mod sqp;
+pub mod transcription;
+
+pub use settings::{CollisionMode, SolverSettings};
+pub use sqp::{solve, SolveReport, SolverStatus};
+pub use transcription::{Evaluation, Transcription};

@@ -1,0 +1,84 @@
+//! NLP and solver settings: the `[solver]` section of a scenario file.
+
+use serde::{Deserialize, Serialize};
+
+/// Which segments carry the collision constraint.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum CollisionMode {
+    /// The paper's: one constraint per interval on the chord between its knots.
+    Paper,
+    /// On the chords between consecutive RK4 sub-step states, with d_min enlarged by a bound on
+    /// how far the flown curve can leave such a chord, so the flown path keeps d_min.
+    Flown,
+}
+
+/// Settings of the transcription and of the SQP solver.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SolverSettings {
+    /// Collision constraint placement.
+    pub collision: CollisionMode,
+    /// SQP iteration limit.
+    pub max_iterations: usize,
+    /// Largest constraint violation accepted at convergence (m, m/s, rad, N).
+    pub tol_violation: f64,
+    /// Convergence when the step's largest component falls below this.
+    pub tol_step: f64,
+    /// Acceptable convergence when the constraints hold and J fell by less than this fraction
+    /// over the last five iterations.
+    pub tol_objective: f64,
+    /// Convergence when the KKT stationarity residual ‖∇J + Aᵀλ + Cᵀμ‖∞ falls below this (with
+    /// the constraints within `tol_violation`).
+    pub tol_stationarity: f64,
+    /// Collision constraints whose segment is farther than d_min + this from the mesh are left
+    /// out of the QP (they are still evaluated every iteration), m.
+    pub screen_margin: f64,
+    /// Proximal term added to the Hessian (it carries no constraint curvature), for a strictly
+    /// convex QP.
+    pub regularization: f64,
+    /// Initial ℓ1 penalty of the merit function and of the elastic slacks.
+    pub penalty: f64,
+}
+
+impl Default for SolverSettings {
+    fn default() -> Self {
+        SolverSettings {
+            collision: CollisionMode::Flown,
+            max_iterations: 100,
+            tol_violation: 1e-6,
+            tol_step: 1e-8,
+            tol_stationarity: 1e-6,
+            tol_objective: 1e-3,
+            screen_margin: 1.0,
+            regularization: 1e-6,
+            penalty: 100.0,
+        }
+    }
+}
+
+impl SolverSettings {
+    /// Checks each setting; the error names the key and the value.
+    pub fn validate(&self) -> Result<(), (&'static str, String)> {
+        let pos = |k: &'static str, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err((k, format!("{v} (must be positive)")))
+            }
+        };
+        if self.max_iterations == 0 {
+            return Err(("solver.max_iterations", "0 (must be at least 1)".into()));
+        }
+        pos("solver.tol_violation", self.tol_violation)?;
+        pos("solver.tol_step", self.tol_step)?;
+        pos("solver.tol_stationarity", self.tol_stationarity)?;
+        pos("solver.tol_objective", self.tol_objective)?;
+        pos("solver.regularization", self.regularization)?;
+        pos("solver.penalty", self.penalty)?;
+        if !(self.screen_margin.is_finite() && self.screen_margin >= 0.0) {
+            return Err(("solver.screen_margin", format!("{} (must be ≥ 0)", self.screen_margin)));
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,290 @@
+//! Our SQP solver: each iteration linearizes the defects and the screened collision constraints
+//! and solves an elastic convex QP (ℓ1 slacks with an exact penalty keep every QP feasible, so a
+//! collision is pushed out rather than reported as a QP failure); an ℓ1 merit line search
+//! globalizes. Hessian: the exact cost Hessian, the dynamics' curvature per interval made
+//! positive semidefinite (see `hessian`), and a small proximal term; the collision constraints'
+//! curvature is left out (they are only piecewise smooth).
+
+use super::hessian::{dynamics_curvature, quad_form};
+use super::qp::{Qp, QpSolver};
+use super::transcription::{Evaluation, Transcription};
+use super::SolverSettings;
+use serde::Serialize;
+use std::time::Instant;
+
+/// How the solver stopped. Not converging is a status, not an error.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SolverStatus {
+    /// Step below tolerance with every constraint satisfied.
+    Converged,
+    /// The iteration limit was reached.
+    MaxIterations,
+    /// Converged to a point that still violates a constraint.
+    Infeasible,
+    /// The QP failed or the line search found no decrease.
+    NumericalError,
+}
+
+/// The solver's outcome.
+#[derive(Debug, Clone)]
+pub struct SolveReport {
+    /// Why it stopped.
+    pub status: SolverStatus,
+    /// The last iterate.
+    pub x: Vec<f64>,
+    /// SQP iterations taken.
+    pub iterations: usize,
+    /// J at the last iterate.
+    pub objective: f64,
+    /// Largest constraint violation at the last iterate.
+    pub max_violation: f64,
+    /// Largest step component of the last iteration.
+    pub last_step: f64,
+    /// Seconds in QP solves.
+    pub qp_s: f64,
+    /// Seconds in evaluations (rollouts, sensitivities, clearance queries).
+    pub eval_s: f64,
+    /// Seconds building the Hessian.
+    pub hessian_s: f64,
+    /// KKT stationarity residual of the last iteration.
+    pub stationarity: f64,
+    /// One entry per iteration.
+    pub history: Vec<IterationLog>,
+}
+
+/// What one SQP iteration did.
+#[derive(Debug, Clone, Serialize)]
+pub struct IterationLog {
+    /// J at the iterate.
+    pub objective: f64,
+    /// Largest constraint violation at the iterate.
+    pub max_violation: f64,
+    /// KKT stationarity residual ‖H d‖∞.
+    pub stationarity: f64,
+    /// Largest component of the QP step.
+    pub step: f64,
+    /// Accepted step length (0 when the line search failed).
+    pub alpha: f64,
+    /// Trust-region radius (scaled units).
+    pub radius: f64,
+    /// Collision rows in the QP.
+    pub collision_rows: usize,
+    /// Interior-point iterations of the QP.
+    pub qp_iterations: u32,
+}
+
+/// Time and trace gathered while solving.
+#[derive(Default)]
+struct Progress {
+    qp_s: f64,
+    eval_s: f64,
+    hessian_s: f64,
+    last_step: f64,
+    stationarity: f64,
+    history: Vec<IterationLog>,
+}
+
+impl Progress {
+    fn finish(self, status: SolverStatus, x: Vec<f64>, iterations: usize, ev: &Evaluation) -> SolveReport {
+        SolveReport {
+            status,
+            x,
+            iterations,
+            objective: ev.cost,
+            max_violation: ev.max_violation,
+            last_step: self.last_step,
+            qp_s: self.qp_s,
+            eval_s: self.eval_s,
+            hessian_s: self.hessian_s,
+            stationarity: self.stationarity,
+            history: self.history,
+        }
+    }
+
+    fn evaluate(&mut self, tr: &Transcription, x: &[f64], derivs: bool) -> Evaluation {
+        let t = Instant::now();
+        let ev = tr.evaluate(x, derivs);
+        self.eval_s += t.elapsed().as_secs_f64();
+        ev
+    }
+}
+
+/// Iterations over which the objective's relative decrease is measured for the acceptable
+/// termination.
+const ACCEPTABLE_WINDOW: usize = 5;
+
+/// Builds the elastic QP in (d, s⁺, s⁻, t): min ½ dᵀHd + ∇Jᵀd + ρ Σ(s⁺ + s⁻ + t) subject to
+/// h + A d = s⁺ − s⁻, c + C d ≤ t, slacks ≥ 0, and the bounds within the trust region.
+fn elastic_qp(
+    ev: &Evaluation,
+    hess: &[(usize, usize, f64)],
+    x: &[f64],
+    bounds: (&[f64], &[f64]),
+    trust: (&[f64], f64),
+    rho: f64,
+) -> Qp {
+    let n = x.len();
+    let (lo, hi) = bounds;
+    let (scales, radius) = trust;
+    let me = ev.defects.len();
+    let mc = ev.collisions.len();
+    let (sp, sm, tc) = (n, n + me, n + 2 * me);
+    let nv = n + 2 * me + mc;
+    let mut qp = Qp { n: nv, q: vec![rho; nv], p: hess.to_vec(), ..Default::default() };
+    qp.q[..n].copy_from_slice(&ev.cost_grad);
+    qp.a_eq.extend(ev.defect_jac.iter().copied());
+    for r in 0..me {
+        qp.a_eq.push((r, sp + r, -1.0));
+        qp.a_eq.push((r, sm + r, 1.0));
+    }
+    qp.b_eq = ev.defects.iter().map(|h| -h).collect();
+    let mut row = 0;
+    for (j, c) in ev.collisions.iter().enumerate() {
+        qp.a_in.extend(c.grad.iter().map(|&(col, g)| (row, col, g)));
+        qp.a_in.push((row, tc + j, -1.0));
+        qp.b_in.push(-c.value);
+        row += 1;
+    }
+    for k in n..nv {
+        qp.a_in.push((row, k, -1.0));
+        qp.b_in.push(0.0);
+        row += 1;
+    }
+    for c in 0..n {
+        qp.a_in.push((row, c, 1.0));
+        qp.b_in.push((hi[c] - x[c]).min(radius * scales[c]));
+        qp.a_in.push((row + 1, c, -1.0));
+        qp.b_in.push((x[c] - lo[c]).min(radius * scales[c]));
+        row += 2;
+    }
+    qp
+}
+
+/// Solves the transcribed problem from `x0` (clamped into the bounds).
+///
+/// Termination: `Converged` when the violation is within `tol_violation` and the KKT
+/// stationarity residual within `tol_stationarity` with the trust region inactive, or
+/// (acceptable) when the violation is within tolerance and J fell by less than `tol_objective`
+/// (relative) over the last five iterations; `Infeasible` when the step vanishes with a
+/// constraint violated; `MaxIterations`; `NumericalError` when a QP fails or no step decreases
+/// the merit.
+pub fn solve(tr: &Transcription, x0: &[f64], set: &SolverSettings, qp_solver: &mut dyn QpSolver) -> SolveReport {
+    let n = tr.dim();
+    let (lo, hi) = tr.bounds();
+    let mut x: Vec<f64> = x0.iter().zip(lo.iter().zip(&hi)).map(|(v, (l, h))| v.clamp(*l, *h)).collect();
+    let mut rho = set.penalty;
+    let cost_hess = tr.cost_hessian();
+    let mut lambda = vec![0.0; 10 * tr.n];
+    let scales = tr.scales();
+    let mut radius = 1.0f64;
+    let mut tr = tr.clone();
+    tr.screen = screen_for(set, radius);
+    let tr = &mut tr;
+    let mut pr = Progress { last_step: f64::INFINITY, stationarity: f64::INFINITY, ..Default::default() };
+    let mut ev = pr.evaluate(tr, &x, true);
+    for it in 0..set.max_iterations {
+        let t = Instant::now();
+        let mut hess = cost_hess.clone();
+        hess.extend(dynamics_curvature(tr, &x, &lambda));
+        hess.extend((0..n).map(|c| (c, c, set.regularization)));
+        pr.hessian_s += t.elapsed().as_secs_f64();
+        let qp = elastic_qp(&ev, &hess, &x, (&lo, &hi), (&scales, radius), rho);
+        let t = Instant::now();
+        let sol = qp_solver.solve(&qp);
+        pr.qp_s += t.elapsed().as_secs_f64();
+        let Ok(sol) = sol else {
+            return pr.finish(SolverStatus::NumericalError, x, it, &ev);
+        };
+        let mc = ev.collisions.len();
+        let d = &sol.x[..n];
+        pr.last_step = d.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let scaled_step = d.iter().zip(&scales).fold(0.0f64, |m, (v, s)| m.max(v.abs() / s));
+        // The KKT stationarity residual at x with the QP's multipliers is H d (the QP's own
+        // stationarity: H d + ∇J + Aᵀλ + Cᵀμ = 0), valid when the trust region is inactive.
+        pr.stationarity = hess_times(&hess, d).iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let feasible = ev.max_violation <= set.tol_violation;
+        if feasible && pr.stationarity <= set.tol_stationarity && scaled_step < 0.9 * radius {
+            return pr.finish(SolverStatus::Converged, x, it, &ev);
+        }
+        if feasible && pr.history.len() >= ACCEPTABLE_WINDOW {
+            let past = pr.history[pr.history.len() - ACCEPTABLE_WINDOW].objective;
+            if past - ev.cost <= set.tol_objective * ev.cost.abs().max(1e-12) {
+                return pr.finish(SolverStatus::Converged, x, it, &ev);
+            }
+        }
+        if pr.last_step <= set.tol_step {
+            return pr.finish(if feasible { SolverStatus::Converged } else { SolverStatus::Infeasible }, x, it, &ev);
+        }
+        // Merit φ = J + ρ_m (Σ|h| + Σ c⁺) with ρ_m just above this QP's multipliers (the exact
+        // penalty threshold). A ρ_m far above it would make every step pay for the defects'
+        // second-order error and stall the line search (the Maratos effect).
+        let lam = sol.y_eq.iter().map(|v| v.abs()).chain(sol.y_in[..mc].iter().copied()).fold(0.0f64, f64::max);
+        let rho_m = (1.5 * lam).max(1e-3);
+        let phi0 = ev.cost + rho_m * ev.l1_violation;
+        let gd: f64 = ev.cost_grad.iter().zip(d).map(|(g, v)| g * v).sum();
+        let lin_after: f64 = sol.x[n..].iter().map(|v| v.max(0.0)).sum();
+        let pred = (-(gd + 0.5 * quad_form(&hess, d)) + rho_m * (ev.l1_violation - lin_after)).max(0.0);
+        let mut alpha = 1.0;
+        let mut accepted = None;
+        while alpha >= 1e-4 {
+            let xt: Vec<f64> = x.iter().zip(d).map(|(a, b)| a + alpha * b).collect();
+            let trial = pr.evaluate(tr, &xt, false);
+            if trial.cost + rho_m * trial.l1_violation <= phi0 - 1e-4 * alpha * pred {
+                accepted = Some(xt);
+                break;
+            }
+            alpha *= 0.5;
+        }
+        pr.history.push(IterationLog {
+            objective: ev.cost,
+            max_violation: ev.max_violation,
+            stationarity: pr.stationarity,
+            step: pr.last_step,
+            alpha: if accepted.is_some() { alpha } else { 0.0 },
+            radius,
+            collision_rows: mc,
+            qp_iterations: sol.iterations,
+        });
+        let Some(xn) = accepted else {
+            return pr.finish(SolverStatus::NumericalError, x, it + 1, &ev);
+        };
+        x = xn;
+        // Trust region: grow after a full step that reached it, shrink to what was accepted.
+        if alpha == 1.0 {
+            if scaled_step >= 0.9 * radius {
+                radius = (2.0 * radius).min(100.0);
+            }
+        } else {
+            radius = (alpha * scaled_step).max(1e-6);
+        }
+        tr.screen = screen_for(set, radius);
+        // The elastic slacks' penalty caps the multipliers. Raise it only when the QP could not
+        // even halve the linearized violation: where the linearization is infeasible at any
+        // penalty, raising it would only inflate the multipliers (and the Hessian).
+        if lam >= 0.9 * rho && lin_after > 0.5 * ev.l1_violation {
+            rho = (10.0 * rho).min(1e6);
+        }
+        lambda.copy_from_slice(&sol.y_eq);
+        ev = pr.evaluate(tr, &x, true);
+    }
+    pr.finish(SolverStatus::MaxIterations, x, set.max_iterations, &ev)
+}
+
+/// Collision rows farther than this beyond the required distance cannot become active within
+/// one trust-region step; they are left out of the QP (and still evaluated).
+fn screen_for(set: &SolverSettings, radius: f64) -> f64 {
+    set.screen_margin.min((2.0 * radius).max(0.1))
+}
+
+/// H d for H given by its upper-triangle triplets.
+fn hess_times(upper: &[(usize, usize, f64)], d: &[f64]) -> Vec<f64> {
+    let mut out = vec![0.0; d.len()];
+    for &(r, c, v) in upper {
+        out[r] += v * d[c];
+        if r != c {
+            out[c] += v * d[r];
+        }
+    }
+    out
+}

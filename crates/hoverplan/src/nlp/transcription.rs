@@ -1,0 +1,363 @@
+//! The paper's multiple-shooting transcription (section III-D).
+//!
+//! x = [u_1 … u_N, y_1 … y_{N−1}] (N_opt = 13N − 10); y_0 is the start hover and y_N = y_f the
+//! goal hover, both fixed. J = (1/N) Σ (u_i − u_h)ᵀ W (u_i − u_h), W = diag(1, 1, 10).
+//! Defects h_i = Φ(y_{i−1}, u_i) − y_i (the paper's y_{i−1} − y_i + ∫ f dt) with Φ the RK4 map.
+//! Collision constraints c = d − dist_Lref(L_ab) ≤ 0, on knot chords (`paper`) or on the chords
+//! between RK4 sub-step states with d enlarged by the flown curve's deviation bound (`flown`).
+
+use super::CollisionMode;
+use crate::env::{dist_beta, Environment, Vec3};
+use crate::model::{hover_control, rk4_interval, rk4_states, Control, Jac, State, VehicleParams, NU, NY};
+use rayon::prelude::*;
+
+/// In flown mode a chord's triangles up to this much farther than its nearest one are
+/// candidates too (the pieces that can take over at a kink), m.
+const KINK_BAND: f64 = 0.1;
+
+/// c = d − dist_Lref and its gradient for one closest pair: distα when clear, −distβ in contact.
+fn piece(c: &crate::env::SegmentClearance, d_req: f64, a: Vec3, b: Vec3, ra: Vec3, rb: Vec3) -> (f64, Vec3, Vec3) {
+    if c.distance > 0.0 {
+        let (ga, gb) = c.gradient();
+        (d_req - c.distance, -ga, -gb)
+    } else {
+        let (db, ga, gb) = dist_beta(a, b, ra, rb);
+        (d_req + db, ga, gb)
+    }
+}
+
+/// The cost weights W = diag(1, 1, 10).
+pub const W: [f64; 3] = [1.0, 1.0, 10.0];
+
+/// One linearized collision constraint `value + grad · dx ≤ 0`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CollisionRow {
+    /// c = d − dist_Lref, m (positive when violated).
+    pub value: f64,
+    /// Sparse gradient with respect to x.
+    pub grad: Vec<(usize, f64)>,
+    /// Interval (1-based).
+    pub interval: usize,
+}
+
+/// Everything the SQP needs at one point.
+#[derive(Debug, Clone, Default)]
+pub struct Evaluation {
+    /// J(x).
+    pub cost: f64,
+    /// ∇J(x) (only with derivatives).
+    pub cost_grad: Vec<f64>,
+    /// The 10 N defects.
+    pub defects: Vec<f64>,
+    /// Their Jacobian as triplets (only with derivatives).
+    pub defect_jac: Vec<(usize, usize, f64)>,
+    /// Collision constraints within the screening distance (all violated ones included).
+    pub collisions: Vec<CollisionRow>,
+    /// Σ|h| + Σ max(c, 0).
+    pub l1_violation: f64,
+    /// max(|h|, c⁺).
+    pub max_violation: f64,
+    /// Smallest clearance of a constrained segment minus its required distance (m); +∞ when
+    /// all are beyond the screen.
+    pub min_slack: f64,
+}
+
+/// A transcribed planning problem.
+#[derive(Debug, Clone)]
+pub struct Transcription<'a> {
+    /// Vehicle parameters.
+    pub params: &'a VehicleParams,
+    /// The environment.
+    pub env: &'a Environment,
+    /// N.
+    pub n: usize,
+    /// Interval length tf / N, s.
+    pub h: f64,
+    /// RK4 sub-steps per interval.
+    pub substeps: usize,
+    /// Start hover.
+    pub y0: State,
+    /// Goal hover y_f.
+    pub yf: State,
+    /// Required clearance d_min, m.
+    pub d_min: f64,
+    /// Constraint placement.
+    pub mode: CollisionMode,
+    /// L_ref,i: the initial guess's chord of each interval.
+    pub refs: Vec<(Vec3, Vec3)>,
+    /// Screening margin beyond the required distance, m.
+    pub screen: f64,
+}
+
+impl Transcription<'_> {
+    /// N_opt = 13 N − 10.
+    pub fn dim(&self) -> usize {
+        13 * self.n - 10
+    }
+
+    /// Column of u_i (i = 1..=N).
+    pub fn u_col(&self, i: usize) -> usize {
+        3 * (i - 1)
+    }
+
+    /// Column of y_j, for the free knots j = 1..N−1.
+    pub fn y_col(&self, j: usize) -> Option<usize> {
+        (j >= 1 && j < self.n).then(|| 3 * self.n + 10 * (j - 1))
+    }
+
+    /// u_i from x.
+    pub fn control(&self, x: &[f64], i: usize) -> Control {
+        let c = self.u_col(i);
+        [x[c], x[c + 1], x[c + 2]]
+    }
+
+    /// y_j from x (j = 0 and j = N are the fixed hovers).
+    pub fn state(&self, x: &[f64], j: usize) -> State {
+        match self.y_col(j) {
+            Some(c) => std::array::from_fn(|k| x[c + k]),
+            None if j == 0 => self.y0,
+            None => self.yf,
+        }
+    }
+
+    /// Packs controls and free knots into x.
+    pub fn pack(&self, controls: &[Control], states: &[State]) -> Vec<f64> {
+        let mut x = vec![0.0; self.dim()];
+        for (i, u) in controls.iter().enumerate() {
+            x[3 * i..3 * i + 3].copy_from_slice(u);
+        }
+        for j in 1..self.n {
+            let c = self.y_col(j).expect("free knot");
+            x[c..c + 10].copy_from_slice(&states[j]);
+        }
+        x
+    }
+
+    /// Typical magnitudes of a step in each variable, for the trust region: 1 m, 1 m/s, 0.1 rad,
+    /// 5 N.
+    pub fn scales(&self) -> Vec<f64> {
+        let mut s = vec![1.0; self.dim()];
+        for i in 1..=self.n {
+            let c = self.u_col(i);
+            s[c..c + 3].copy_from_slice(&[0.1, 0.1, 5.0]);
+        }
+        for j in 1..self.n {
+            let c = self.y_col(j).expect("free knot");
+            s[c..c + 10].copy_from_slice(&[1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 0.1, 0.1, 0.1, 5.0]);
+        }
+        s
+    }
+
+    /// Variable bounds from the vehicle's state and control bounds.
+    pub fn bounds(&self) -> (Vec<f64>, Vec<f64>) {
+        let (ulo, uhi) = self.params.control_bounds();
+        let (ylo, yhi) = self.params.state_bounds();
+        let mut lo = vec![f64::NEG_INFINITY; self.dim()];
+        let mut hi = vec![f64::INFINITY; self.dim()];
+        for i in 1..=self.n {
+            let c = self.u_col(i);
+            lo[c..c + 3].copy_from_slice(&ulo);
+            hi[c..c + 3].copy_from_slice(&uhi);
+        }
+        for j in 1..self.n {
+            let c = self.y_col(j).expect("free knot");
+            lo[c..c + 10].copy_from_slice(&ylo);
+            hi[c..c + 10].copy_from_slice(&yhi);
+        }
+        (lo, hi)
+    }
+
+    /// The required distance on a constrained segment: d_min on knot chords; on sub-step chords
+    /// d_min plus the flown curve's deviation bound |a|max·dt²/8, with |a| ≤ 2 (T_max + m g)/m
+    /// (thrust, gravity, and drag at most their sum at any reachable speed), plus 1 mm for the
+    /// RK4 error.
+    pub fn required_distance(&self) -> f64 {
+        match self.mode {
+            CollisionMode::Paper => self.d_min,
+            CollisionMode::Flown => {
+                let p = self.params;
+                let dt = self.h / self.substeps as f64;
+                let a_max = 2.0 * (p.thrust_max + p.hover_thrust()) / p.mass;
+                self.d_min + a_max * dt * dt / 8.0 + 1e-3
+            }
+        }
+    }
+
+    /// The diagonal of ∇²J (upper triangle triplets).
+    pub fn cost_hessian(&self) -> Vec<(usize, usize, f64)> {
+        (1..=self.n)
+            .flat_map(|i| (0..3).map(move |k| (3 * (i - 1) + k, 3 * (i - 1) + k, 2.0 * W[k] / self.n as f64)))
+            .collect()
+    }
+
+    /// Evaluates cost, defects and collision constraints; with `derivs`, their derivatives too.
+    /// Intervals are processed in parallel and gathered in order: the result does not depend on
+    /// the thread count.
+    pub fn evaluate(&self, x: &[f64], derivs: bool) -> Evaluation {
+        let uh = hover_control(self.params);
+        let n = self.n;
+        let mut ev = Evaluation { defects: vec![0.0; 10 * n], min_slack: f64::INFINITY, ..Default::default() };
+        if derivs {
+            ev.cost_grad = vec![0.0; self.dim()];
+        }
+        for i in 1..=n {
+            let u = self.control(x, i);
+            for k in 0..3 {
+                let d = u[k] - uh[k];
+                ev.cost += W[k] * d * d / n as f64;
+                if derivs {
+                    ev.cost_grad[self.u_col(i) + k] = 2.0 * W[k] * d / n as f64;
+                }
+            }
+        }
+        let d_req = self.required_distance();
+        let reach = if derivs { d_req + self.screen } else { d_req };
+        struct Interval {
+            end: State,
+            jac: Option<Jac>,
+            rows: Vec<CollisionRow>,
+            slack: f64,
+        }
+        let per: Vec<Interval> = (1..=n)
+            .into_par_iter()
+            .map(|i| {
+                let (yp, u) = (self.state(x, i - 1), self.control(x, i));
+                let (states, jacs) = if derivs {
+                    let r = rk4_interval(self.params, &yp, &u, self.h, self.substeps);
+                    (r.states, Some(r.jacobians))
+                } else {
+                    (rk4_states(self.params, &yp, &u, self.h, self.substeps), None)
+                };
+                let mut rows = Vec::new();
+                let mut slack = f64::INFINITY;
+                let (ra, rb) = self.refs[i - 1];
+                let pos = |s: &State| Vec3::new(s[0], s[1], s[2]);
+                // The segments and, per end point, the gradient map: (column, Jacobian rows 0..3).
+                let segs: Vec<(usize, usize)> = match self.mode {
+                    CollisionMode::Paper => vec![(0, 1)],
+                    CollisionMode::Flown => (0..self.substeps).map(|k| (k, k + 1)).collect(),
+                };
+                let yi = self.state(x, i);
+                // Candidate pieces (key, ka, kb, value, ∂/∂a, ∂/∂b). Paper mode: one per interval,
+                // on the segment-mesh distance, as in the paper. Flown mode: one per nearby
+                // triangle, on the sub-step chord closest to it (the minimum over chords of a
+                // smooth function: constraining its argmin constrains them all at convergence,
+                // and every chord is evaluated again each iteration), counting for each chord its
+                // nearest triangle and those within KINK_BAND of it; a chord in contact keeps its
+                // own −distβ piece.
+                let mut cands: Vec<(u64, usize, usize, f64, Vec3, Vec3)> = Vec::new();
+                for (ka, kb) in segs {
+                    let (a, b) = match self.mode {
+                        CollisionMode::Paper => (pos(&yp), pos(&yi)),
+                        CollisionMode::Flown => (pos(&states[ka]), pos(&states[kb])),
+                    };
+                    match self.mode {
+                        CollisionMode::Paper => {
+                            if let Some(c) = self.env.segment_clearance_within(a, b, reach) {
+                                let (v, ga, gb) = piece(&c, d_req, a, b, ra, rb);
+                                cands.push((0, ka, kb, v, ga, gb));
+                            }
+                        }
+                        CollisionMode::Flown => {
+                            let near = self.env.segment_triangles_within(a, b, reach);
+                            if near.first().is_some_and(|f| f.1.distance == 0.0) {
+                                let (v, ga, gb) = piece(&near[0].1, d_req, a, b, ra, rb);
+                                cands.push((u64::from(u32::MAX) + ka as u64, ka, kb, v, ga, gb));
+                            } else {
+                                let cut = near.first().map(|f| f.1.distance + KINK_BAND).unwrap_or(0.0);
+                                for (id, c) in near.into_iter().take_while(|(_, c)| c.distance <= cut) {
+                                    let (v, ga, gb) = piece(&c, d_req, a, b, ra, rb);
+                                    cands.push((u64::from(id), ka, kb, v, ga, gb));
+                                }
+                            }
+                        }
+                    }
+                }
+                cands.sort_by(|x, y| x.0.cmp(&y.0).then(y.3.total_cmp(&x.3)).then(x.1.cmp(&y.1)));
+                cands.dedup_by_key(|c| c.0);
+                for (_, ka, kb, value, ga, gb) in cands {
+                    {
+                        slack = slack.min(-value);
+                        if !derivs {
+                            if value > 0.0 {
+                                rows.push(CollisionRow { value, grad: Vec::new(), interval: i });
+                            }
+                            continue;
+                        }
+                        let mut grad: Vec<(usize, f64)> = Vec::with_capacity(26);
+                        match self.mode {
+                            CollisionMode::Paper => {
+                                for (j, g) in [(i - 1, ga), (i, gb)] {
+                                    if let Some(col) = self.y_col(j) {
+                                        grad.extend((0..3).map(|r| (col + r, g[r])));
+                                    }
+                                }
+                            }
+                            CollisionMode::Flown => {
+                                let jacs = jacs.as_ref().expect("derivatives requested");
+                                let (ja, jb) = (&jacs[ka], &jacs[kb]);
+                                let chain = |cols: usize, f: &dyn Fn(&Jac, usize, usize) -> f64| -> Vec<f64> {
+                                    (0..cols)
+                                        .map(|c| (0..3).map(|r| ga[r] * f(ja, r, c) + gb[r] * f(jb, r, c)).sum())
+                                        .collect()
+                                };
+                                if let Some(col) = self.y_col(i - 1) {
+                                    let dy = chain(NY, &|j, r, c| j.dy[r][c]);
+                                    grad.extend(dy.into_iter().enumerate().map(|(c, v)| (col + c, v)));
+                                }
+                                let du = chain(NU, &|j, r, c| j.du[r][c]);
+                                grad.extend(du.into_iter().enumerate().map(|(c, v)| (self.u_col(i) + c, v)));
+                            }
+                        }
+                        rows.push(CollisionRow { value, grad, interval: i });
+                    }
+                }
+                let end = *states.last().expect("non-empty");
+                let jac = jacs.map(|j| *j.last().expect("non-empty"));
+                Interval { end, jac, rows, slack }
+            })
+            .collect();
+        for (k, it) in per.into_iter().enumerate() {
+            let i = k + 1;
+            let yi = self.state(x, i);
+            for r in 0..NY {
+                let d = it.end[r] - yi[r];
+                ev.defects[10 * k + r] = d;
+                ev.l1_violation += d.abs();
+                ev.max_violation = ev.max_violation.max(d.abs());
+            }
+            if let Some(jac) = it.jac {
+                let row0 = 10 * k;
+                if let Some(col) = self.y_col(i - 1) {
+                    for r in 0..NY {
+                        for c in 0..NY {
+                            if jac.dy[r][c] != 0.0 {
+                                ev.defect_jac.push((row0 + r, col + c, jac.dy[r][c]));
+                            }
+                        }
+                    }
+                }
+                let uc = self.u_col(i);
+                for r in 0..NY {
+                    for c in 0..NU {
+                        if jac.du[r][c] != 0.0 {
+                            ev.defect_jac.push((row0 + r, uc + c, jac.du[r][c]));
+                        }
+                    }
+                }
+                if let Some(col) = self.y_col(i) {
+                    for r in 0..NY {
+                        ev.defect_jac.push((row0 + r, col + r, -1.0));
+                    }
+                }
+            }
+            for row in &it.rows {
+                ev.l1_violation += row.value.max(0.0);
+                ev.max_violation = ev.max_violation.max(row.value);
+            }
+            ev.min_slack = ev.min_slack.min(it.slack);
+            ev.collisions.extend(it.rows);
+        }
+        ev
+    }
+}

@@ -1,0 +1,219 @@
+//! The pipeline: scenario → roadmap → pre-path → refined path → initial guess → NLP → verified
+//! plan.
+
+mod guess;
+
+pub use guess::arc_length_guess;
+
+use crate::env::Vec3;
+use crate::model::{hover_state, Control, State};
+use crate::nlp::qp::ClarabelQp;
+use crate::nlp::{self, SolverStatus, Transcription};
+use crate::roadmap::{find_path, RoadmapError};
+use crate::scenario::Scenario;
+use crate::verify::{self, VerifyReport};
+use serde::Serialize;
+use std::time::Instant;
+
+/// The outcome of planning, as in plan.json's `status`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PlanStatus {
+    /// Converged and verified safe.
+    Success,
+    /// The roadmap found no path.
+    NoPath,
+    /// The solver stopped before converging.
+    NotConverged,
+    /// The solver converged with a constraint still violated.
+    Infeasible,
+    /// The solver converged but the independent verification failed.
+    Unsafe,
+}
+
+/// Wall-clock seconds per stage.
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct Timings {
+    /// Roadmap sampling, connection and densification.
+    pub roadmap: f64,
+    /// Roadmap queries.
+    pub query: f64,
+    /// Algorithm 1.
+    pub refine: f64,
+    /// The NLP (guess and SQP).
+    pub nlp: f64,
+    /// Verification.
+    pub verify: f64,
+    /// Everything after loading: roadmap through verify.
+    pub total: f64,
+}
+
+/// The solver's summary.
+#[derive(Debug, Clone, Serialize)]
+pub struct SolverSummary {
+    /// "sqp".
+    pub name: String,
+    /// Why it stopped.
+    pub status: Option<SolverStatus>,
+    /// SQP iterations.
+    pub iterations: usize,
+    /// J.
+    pub objective: f64,
+    /// Largest constraint violation.
+    pub max_violation: f64,
+    /// Seconds in QP solves.
+    pub qp_s: f64,
+    /// Seconds evaluating the NLP (rollouts, sensitivities, clearance queries).
+    pub eval_s: f64,
+    /// Seconds building the Hessian.
+    pub hessian_s: f64,
+    /// KKT stationarity residual at the end.
+    pub stationarity: f64,
+}
+
+/// A plan: controls, knot states and everything that led to them.
+#[derive(Debug, Clone)]
+pub struct Plan {
+    /// Outcome.
+    pub status: PlanStatus,
+    /// The seed used.
+    pub seed: u64,
+    /// Knot times (N + 1).
+    pub times: Vec<f64>,
+    /// u_1..u_N.
+    pub controls: Vec<Control>,
+    /// y_0..y_N.
+    pub states: Vec<State>,
+    /// Pre-path Q.
+    pub prepath: Vec<Vec3>,
+    /// Refined path.
+    pub refined: Vec<Vec3>,
+    /// Seconds per stage.
+    pub timings: Timings,
+    /// Solver summary.
+    pub solver: SolverSummary,
+    /// Smallest clearance of the knot chords, m.
+    pub min_clearance_knot_chords: f64,
+    /// The verifier's report (absent when there was nothing to verify).
+    pub verification: Option<VerifyReport>,
+    /// A message for statuses other than success.
+    pub message: Option<String>,
+}
+
+/// Plans the scenario with `seed`.
+pub fn plan(scenario: &Scenario, seed: u64) -> Plan {
+    let t0 = Instant::now();
+    let set = &scenario.settings;
+    let p = &set.vehicle;
+    let n = set.horizon_steps;
+    let h = set.final_time / n as f64;
+    let y0 = hover_state(p, set.start, 0.0);
+    let yf = hover_state(p, set.goal, 0.0);
+    let mut plan = Plan {
+        status: PlanStatus::NoPath,
+        seed,
+        times: (0..=n).map(|i| i as f64 * h).collect(),
+        controls: Vec::new(),
+        states: Vec::new(),
+        prepath: Vec::new(),
+        refined: Vec::new(),
+        timings: Timings::default(),
+        solver: SolverSummary {
+            name: "sqp".into(),
+            status: None,
+            iterations: 0,
+            objective: f64::NAN,
+            max_violation: f64::NAN,
+            qp_s: 0.0,
+            eval_s: 0.0,
+            hessian_s: 0.0,
+            stationarity: f64::NAN,
+        },
+        min_clearance_knot_chords: f64::NAN,
+        verification: None,
+        message: None,
+    };
+    let (_, path) = find_path(scenario, seed);
+    let path = match path {
+        Ok(r) => r,
+        Err(e @ RoadmapError::NoPath { .. }) => {
+            plan.message = Some(e.to_string());
+            plan.timings.total = t0.elapsed().as_secs_f64();
+            plan.timings.roadmap = plan.timings.total;
+            return plan;
+        }
+    };
+    plan.timings.roadmap = path.build_s;
+    plan.timings.query = path.query_s;
+    plan.timings.refine = path.refine_s;
+    plan.prepath = path.prepath.points.clone();
+    plan.refined = path.refined.clone();
+
+    let t = Instant::now();
+    let (controls, states) = arc_length_guess(p, &path.refined, n);
+    let refs: Vec<(Vec3, Vec3)> = states
+        .windows(2)
+        .map(|w| (Vec3::new(w[0][0], w[0][1], w[0][2]), Vec3::new(w[1][0], w[1][1], w[1][2])))
+        .collect();
+    let tr = Transcription {
+        params: p,
+        env: &scenario.env,
+        n,
+        h,
+        substeps: set.integrator.substeps(h),
+        y0,
+        yf,
+        d_min: set.d_min,
+        mode: set.solver.collision,
+        refs,
+        screen: set.solver.screen_margin,
+    };
+    let x0 = tr.pack(&controls, &states);
+    let rep = nlp::solve(&tr, &x0, &set.solver, &mut ClarabelQp);
+    plan.timings.nlp = t.elapsed().as_secs_f64();
+    plan.controls = (1..=n).map(|i| tr.control(&rep.x, i)).collect();
+    plan.states = (0..=n).map(|j| tr.state(&rep.x, j)).collect();
+    plan.solver = SolverSummary {
+        name: "sqp".into(),
+        status: Some(rep.status),
+        iterations: rep.iterations,
+        objective: rep.objective,
+        max_violation: rep.max_violation,
+        qp_s: rep.qp_s,
+        eval_s: rep.eval_s,
+        hessian_s: rep.hessian_s,
+        stationarity: rep.stationarity,
+    };
+    plan.min_clearance_knot_chords = plan
+        .states
+        .windows(2)
+        .map(|w| {
+            scenario
+                .env
+                .segment_clearance(Vec3::new(w[0][0], w[0][1], w[0][2]), Vec3::new(w[1][0], w[1][1], w[1][2]))
+                .distance
+        })
+        .fold(f64::INFINITY, f64::min);
+
+    let t = Instant::now();
+    let (report, _) = verify::verify(&scenario.env, p, &y0, &plan.controls, h, set.goal, set.d_min);
+    plan.timings.verify = t.elapsed().as_secs_f64();
+    plan.status = match rep.status {
+        SolverStatus::Converged if report.safe => PlanStatus::Success,
+        SolverStatus::Converged => PlanStatus::Unsafe,
+        SolverStatus::Infeasible => PlanStatus::Infeasible,
+        SolverStatus::MaxIterations | SolverStatus::NumericalError => PlanStatus::NotConverged,
+    };
+    if plan.status != PlanStatus::Success {
+        plan.message = Some(match plan.status {
+            PlanStatus::Unsafe => format!(
+                "the solver converged but verification failed: min clearance {:.3} m at t = {:.2} s (d_min {}), end error {:.3} m, end speed {:.3} m/s",
+                report.min_clearance, report.min_clearance_time, set.d_min, report.end_position_error, report.end_speed
+            ),
+            _ => format!("solver stopped: {:?} after {} iterations, max violation {:.2e}", rep.status, rep.iterations, rep.max_violation),
+        });
+    }
+    plan.verification = Some(report);
+    plan.timings.total = t0.elapsed().as_secs_f64();
+    plan
+}

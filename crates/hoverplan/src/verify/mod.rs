@@ -1,0 +1,159 @@
+//! Independent verification of a plan: re-simulate its controls from the start hover with a fine
+//! fixed-step integrator (1 ms, not the solver's sub-steps), check the whole flown curve against
+//! the mesh with exact segment clearance between consecutive states, the state and control
+//! bounds, and the end hover at the goal.
+
+use crate::env::{Environment, Vec3};
+use crate::model::{rk4_step, Control, State, VehicleParams};
+use serde::Serialize;
+
+/// Integration step of the verifier, s.
+pub const VERIFY_DT: f64 = 1e-3;
+/// End position tolerance, m.
+pub const END_POS_TOL: f64 = 0.02;
+/// End speed tolerance, m/s.
+pub const END_VEL_TOL: f64 = 0.02;
+
+/// What the verifier found.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct VerifyReport {
+    /// Smallest distance of the flown curve to the mesh, m.
+    pub min_clearance: f64,
+    /// When it occurs, s.
+    pub min_clearance_time: f64,
+    /// Where it occurs.
+    pub min_clearance_at: [f64; 3],
+    /// Largest violation of a state or control bound (0 when all hold).
+    pub worst_bound_violation: f64,
+    /// Which bound, e.g. "theta at t = 3.200 s".
+    pub worst_bound: Option<String>,
+    /// Distance of the end position from the goal, m.
+    pub end_position_error: f64,
+    /// End speed, m/s.
+    pub end_speed: f64,
+    /// Required clearance, m.
+    pub d_min: f64,
+    /// Every check passed.
+    pub safe: bool,
+}
+
+/// Re-simulates piecewise-constant controls (each held for `h` seconds) from `y0` with 1 ms RK4
+/// steps; returns the states at every millisecond, `y0` first.
+pub fn dense_rollout(p: &VehicleParams, y0: &State, controls: &[Control], h: f64) -> Vec<State> {
+    let steps = (h / VERIFY_DT).round().max(1.0) as usize;
+    let dt = h / steps as f64;
+    let mut out = Vec::with_capacity(controls.len() * steps + 1);
+    out.push(*y0);
+    for u in controls {
+        for _ in 0..steps {
+            let y = *out.last().expect("non-empty");
+            out.push(rk4_step(p, &y, u, dt));
+        }
+    }
+    out
+}
+
+fn pos(s: &State) -> Vec3 {
+    Vec3::new(s[0], s[1], s[2])
+}
+
+/// Segments per chunk of the verifier's screen.
+const CHUNK: usize = 64;
+
+/// The exact minimum over the segments of the polyline `pts` of the segment–mesh distance, and
+/// the index of the segment attaining it.
+///
+/// The polyline is cut into chunks of 64 segments. A chunk's chord distance minus the largest
+/// deviation of its points from the chord bounds all its segments from below (every point of a
+/// segment is within that deviation of the chord), so a chunk whose chord is farther than the
+/// best distance so far plus its deviation cannot hold the minimum and is skipped with one
+/// bounded query; only the others are checked segment by segment.
+pub fn polyline_clearance(env: &Environment, pts: &[Vec3]) -> (f64, usize) {
+    if pts.len() < 2 {
+        return (pts.first().map(|p| env.point_clearance(*p)).unwrap_or(f64::INFINITY), 0);
+    }
+    let segs = pts.len() - 1;
+    // Chunks by increasing clearance of their first point; that clearance bounds the answer.
+    let mut chunks: Vec<(f64, usize, usize)> =
+        (0..segs).step_by(CHUNK).map(|a| (env.point_clearance(pts[a]), a, (a + CHUNK).min(segs))).collect();
+    chunks.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
+    let mut best = (chunks[0].0, chunks[0].1);
+    for &(_, a, b) in &chunks {
+        let dev = pts[a + 1..b]
+            .iter()
+            .map(|p| (crate::env::geometry::closest_on_segment(*p, pts[a], pts[b]).0 - *p).length())
+            .fold(0.0f64, f64::max);
+        match env.segment_clearance_within(pts[a], pts[b], best.0 + dev) {
+            Some(c) if c.distance - dev < best.0 => {}
+            _ => continue,
+        }
+        for k in a..b {
+            if let Some(c) = env.segment_clearance_within(pts[k], pts[k + 1], best.0) {
+                if c.distance < best.0 || (c.distance == best.0 && k < best.1) {
+                    best = (c.distance, k);
+                }
+            }
+        }
+    }
+    best
+}
+
+/// Verifies controls held for `h` seconds each from `y0`, against `goal` and `d_min`.
+pub fn verify(
+    env: &Environment,
+    p: &VehicleParams,
+    y0: &State,
+    controls: &[Control],
+    h: f64,
+    goal: [f64; 3],
+    d_min: f64,
+) -> (VerifyReport, Vec<State>) {
+    let states = dense_rollout(p, y0, controls, h);
+    let steps = (states.len() - 1) / controls.len().max(1);
+    let pts: Vec<Vec3> = states.iter().map(pos).collect();
+    let (min_clearance, k) = polyline_clearance(env, &pts);
+    let dt = h / steps.max(1) as f64;
+    let (slo, shi) = p.state_bounds();
+    let (ulo, uhi) = p.control_bounds();
+    let names = ["x", "y", "z", "vx", "vy", "vz", "theta", "phi", "psi", "T"];
+    // Worst bound violation, and what it was (formatted only when it is the worst so far).
+    let mut worst: (f64, Option<String>) = (0.0, None);
+    let mut note = |v: f64, what: &dyn Fn() -> String| {
+        if v > worst.0 || (v.is_nan() && worst.0.is_finite()) {
+            worst = (if v.is_nan() { f64::INFINITY } else { v }, Some(what()));
+        }
+    };
+    for (i, s) in states.iter().enumerate() {
+        for r in 0..10 {
+            let v = (slo[r] - s[r]).max(s[r] - shi[r]);
+            note(v, &|| format!("{} = {} at t = {:.3} s", names[r], s[r], i as f64 * dt));
+        }
+    }
+    let unames = ["u_theta", "u_phi", "u_T"];
+    for (i, u) in controls.iter().enumerate() {
+        for r in 0..3 {
+            let v = (ulo[r] - u[r]).max(u[r] - uhi[r]);
+            note(v, &|| format!("{} = {} in interval {}", unames[r], u[r], i + 1));
+        }
+    }
+    let end = states.last().expect("non-empty");
+    let end_position_error = (pos(end) - Vec3::from(goal)).length();
+    let end_speed = (end[3] * end[3] + end[4] * end[4] + end[5] * end[5]).sqrt();
+    let safe = min_clearance >= d_min
+        && worst.0 <= 1e-9
+        && end_position_error <= END_POS_TOL
+        && end_speed <= END_VEL_TOL
+        && states.iter().all(|s| s.iter().all(|v| v.is_finite()));
+    let report = VerifyReport {
+        min_clearance,
+        min_clearance_time: k as f64 * dt,
+        min_clearance_at: pts[k].to_array(),
+        worst_bound_violation: worst.0,
+        worst_bound: worst.1,
+        end_position_error,
+        end_speed,
+        d_min,
+        safe,
+    };
+    (report, states)
+}
