@@ -21,6 +21,58 @@ pub enum Command {
     /// Build the roadmap, query it from start to goal (densifying if needed) and refine the
     /// pre-path with Algorithm 1. Exit 0 with a path, 1 without, 2 on bad input.
     Roadmap(RoadmapArgs),
+    /// Plan a trajectory: roadmap, refined path, multiple-shooting NLP, independent verification.
+    /// Exit 0 when the plan is verified safe, 1 when no safe plan was found, 2 on bad input.
+    Plan(PlanArgs),
+}
+
+/// `hoverplan plan <scenario> [...]`
+#[derive(Debug, clap::Args)]
+pub struct PlanArgs {
+    /// A built-in name (simple, maze, twostorey, cave) or a .toml/.json scenario file.
+    pub scenario: String,
+    /// Seed of every random choice; defaults to the scenario's `seed`.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Write plan.json (atomically).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Write t, state and control at 10 ms resolution as CSV (atomically).
+    #[arg(long)]
+    pub csv: Option<PathBuf>,
+    /// NLP solver.
+    #[arg(long, value_enum, default_value_t = SolverArg::Sqp)]
+    pub solver: SolverArg,
+    /// Collision constraints on the flown curve (sub-step chords) or, as in the paper, on knot chords.
+    #[arg(long, value_enum)]
+    pub collision: Option<CollisionArg>,
+    /// Worker threads (default: all cores). The plan is the same for any count.
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Print only the status line.
+    #[arg(long, short)]
+    pub quiet: bool,
+    /// Also print the solver's iteration log.
+    #[arg(long, short)]
+    pub verbose: bool,
+}
+
+/// NLP solvers.
+#[derive(Debug, Clone, Copy, ValueEnum, PartialEq, Eq)]
+pub enum SolverArg {
+    /// hoverplan's own SQP.
+    Sqp,
+    /// IPOPT, the paper's solver (needs a build with the `ipopt` feature).
+    Ipopt,
+}
+
+/// Collision constraint placement.
+#[derive(Debug, Clone, Copy, ValueEnum)]
+pub enum CollisionArg {
+    /// Sub-step chords of the flown curve, with the deviation margin.
+    Flown,
+    /// Knot chords, exactly as in the paper.
+    Paper,
 }
 
 /// `hoverplan roadmap <scenario> [--seed S] [--out roadmap.json]`

@@ -1,5 +1,6 @@
 //! One module per command.
 
+mod plan;
 mod roadmap;
 mod scenario;
 
@@ -11,6 +12,7 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
         Command::Scenario(c) => scenario::run(c),
         Command::Roadmap(a) => roadmap::run(a),
+        Command::Plan(a) => plan::run(a),
     }
 }
 

@@ -85,6 +85,10 @@ pub struct Transcription<'a> {
     pub mode: CollisionMode,
     /// L_ref,i: the initial guess's chord of each interval.
     pub refs: Vec<(Vec3, Vec3)>,
+    /// The collision-free guide path (the refined path). In flown mode a sub-step chord in
+    /// contact takes as L_ref the guide segment nearest its midpoint, so −distβ pulls it back
+    /// toward known free space; empty means "use `refs`".
+    pub guide: Vec<Vec3>,
     /// Screening margin beyond the required distance, m.
     pub screen: f64,
 }
@@ -183,6 +187,15 @@ impl Transcription<'_> {
         }
     }
 
+    /// The guide segment nearest `p`, if there is a guide.
+    fn guide_segment(&self, p: Vec3) -> Option<(Vec3, Vec3)> {
+        self.guide
+            .windows(2)
+            .map(|w| ((crate::env::geometry::closest_on_segment(p, w[0], w[1]).0 - p).length(), (w[0], w[1])))
+            .min_by(|x, y| x.0.total_cmp(&y.0))
+            .map(|(_, seg)| seg)
+    }
+
     /// The diagonal of ∇²J (upper triangle triplets).
     pub fn cost_hessian(&self) -> Vec<(usize, usize, f64)> {
         (1..=self.n)
@@ -261,7 +274,8 @@ impl Transcription<'_> {
                         CollisionMode::Flown => {
                             let near = self.env.segment_triangles_within(a, b, reach);
                             if near.first().is_some_and(|f| f.1.distance == 0.0) {
-                                let (v, ga, gb) = piece(&near[0].1, d_req, a, b, ra, rb);
+                                let (ga_ref, gb_ref) = self.guide_segment((a + b) * 0.5).unwrap_or((ra, rb));
+                                let (v, ga, gb) = piece(&near[0].1, d_req, a, b, ga_ref, gb_ref);
                                 cands.push((u64::from(u32::MAX) + ka as u64, ka, kb, v, ga, gb));
                             } else {
                                 let cut = near.first().map(|f| f.1.distance + KINK_BAND).unwrap_or(0.0);

@@ -1,8 +1,10 @@
 //! The pipeline: scenario → roadmap → pre-path → refined path → initial guess → NLP → verified
 //! plan.
 
+mod export;
 mod guess;
 
+pub use export::{plan_json, write_csv};
 pub use guess::arc_length_guess;
 
 use crate::env::Vec3;
@@ -166,6 +168,7 @@ pub fn plan(scenario: &Scenario, seed: u64) -> Plan {
         d_min: set.d_min,
         mode: set.solver.collision,
         refs,
+        guide: path.refined.clone(),
         screen: set.solver.screen_margin,
     };
     let x0 = tr.pack(&controls, &states);

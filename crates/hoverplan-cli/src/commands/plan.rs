@@ -1,0 +1,85 @@
+//! `hoverplan plan`: the whole planner.
+
+use crate::args::{CollisionArg, PlanArgs, SolverArg};
+use hoverplan::nlp::CollisionMode;
+use hoverplan::plan::{plan, plan_json, write_csv, Plan, PlanStatus};
+use hoverplan::scenario::Scenario;
+use std::process::ExitCode;
+use std::time::Instant;
+
+pub fn run(args: PlanArgs) -> anyhow::Result<ExitCode> {
+    if args.solver == SolverArg::Ipopt {
+        anyhow::bail!(
+            "--solver ipopt: this build has no IPOPT backend (it is planned as the opt-in cargo feature `ipopt`); use --solver sqp"
+        );
+    }
+    let t = Instant::now();
+    let mut s = Scenario::resolve(&args.scenario)?;
+    let load_s = t.elapsed().as_secs_f64();
+    if let Some(c) = args.collision {
+        s.settings.solver.collision = match c {
+            CollisionArg::Flown => CollisionMode::Flown,
+            CollisionArg::Paper => CollisionMode::Paper,
+        };
+    }
+    let seed = args.seed.unwrap_or(s.settings.seed);
+    let p = super::with_threads(args.threads, || plan(&s, seed))?;
+    if let Some(out) = &args.out {
+        let text = serde_json::to_string_pretty(&plan_json(&s, &p, load_s))?;
+        hoverplan::atomic::write_atomic(out, text.as_bytes())
+            .map_err(|e| anyhow::anyhow!("cannot write {}: {e}", out.display()))?;
+    }
+    if let Some(csv) = &args.csv {
+        hoverplan::atomic::write_atomic_with(csv, |w| write_csv(&s, &p, w))
+            .map_err(|e| anyhow::anyhow!("cannot write {}: {e}", csv.display()))?;
+    }
+    print_summary(&s, &p, load_s, &args);
+    Ok(if p.status == PlanStatus::Success { ExitCode::SUCCESS } else { ExitCode::from(1) })
+}
+
+fn print_summary(s: &Scenario, p: &Plan, load_s: f64, args: &PlanArgs) {
+    let status = serde_json::to_value(p.status).ok().and_then(|v| v.as_str().map(String::from)).unwrap_or_default();
+    println!("{} seed {}: {status}", s.name, p.seed);
+    if let Some(m) = &p.message {
+        println!("  {m}");
+    }
+    if args.quiet {
+        return;
+    }
+    let t = &p.timings;
+    println!(
+        "  timings: load {:.1} ms | roadmap {:.1} ms, query {:.1} ms, refine {:.1} ms, nlp {:.1} ms, verify {:.1} ms, total {:.1} ms",
+        load_s * 1e3,
+        t.roadmap * 1e3,
+        t.query * 1e3,
+        t.refine * 1e3,
+        t.nlp * 1e3,
+        t.verify * 1e3,
+        t.total * 1e3
+    );
+    let sv = &p.solver;
+    println!(
+        "  solver: {} {:?}, {} iterations, J = {:.6}, max violation {:.1e}, stationarity {:.1e} (qp {:.1} ms, eval {:.1} ms, hessian {:.1} ms)",
+        sv.name,
+        sv.status,
+        sv.iterations,
+        sv.objective,
+        sv.max_violation,
+        sv.stationarity,
+        sv.qp_s * 1e3,
+        sv.eval_s * 1e3,
+        sv.hessian_s * 1e3
+    );
+    if let Some(v) = &p.verification {
+        println!(
+            "  verified (1 ms rollout): min clearance {:.3} m at t = {:.2} s (d_min {}), knot chords {:.3} m, end error {:.4} m, end speed {:.4} m/s{}",
+            v.min_clearance,
+            v.min_clearance_time,
+            v.d_min,
+            p.min_clearance_knot_chords,
+            v.end_position_error,
+            v.end_speed,
+            v.worst_bound.as_ref().map(|b| format!(", worst bound violation {:.2e} ({b})", v.worst_bound_violation)).unwrap_or_default()
+        );
+    }
+}

@@ -1,0 +1,105 @@
+//! plan.json (format "hoverplan.plan/1", a public contract) and the 10 ms trajectory CSV.
+
+use super::Plan;
+use crate::model::rk4_step;
+use crate::scenario::Scenario;
+use serde_json::{json, Value};
+use std::io::Write;
+
+fn pts(p: &[crate::env::Vec3]) -> Vec<[f64; 3]> {
+    p.iter().map(|v| v.to_array()).collect()
+}
+
+/// JSON numbers cannot be NaN or infinite; those become null.
+fn num(v: f64) -> Value {
+    if v.is_finite() {
+        json!(v)
+    } else {
+        Value::Null
+    }
+}
+
+/// The plan.json document. `load_s` is the time spent reading the mesh and building its BVH.
+pub fn plan_json(scenario: &Scenario, plan: &Plan, load_s: f64) -> Value {
+    let set = &scenario.settings;
+    let t = &plan.timings;
+    let v = plan.verification.as_ref();
+    json!({
+        "format": "hoverplan.plan/1",
+        "scenario": {
+            "name": scenario.name,
+            "mesh": scenario.mesh_source.display().to_string(),
+            "d_min": set.d_min,
+            "start": set.start,
+            "goal": set.goal,
+            "final_time": set.final_time,
+            "horizon_steps": set.horizon_steps,
+        },
+        "seed": plan.seed,
+        "status": plan.status,
+        "message": plan.message,
+        "timings_s": {
+            "load": load_s,
+            "roadmap": t.roadmap,
+            "query": t.query,
+            "refine": t.refine,
+            "nlp": t.nlp,
+            "verify": t.verify,
+            "total": t.total,
+        },
+        "solver": {
+            "name": plan.solver.name,
+            "status": plan.solver.status,
+            "iterations": plan.solver.iterations,
+            "objective": num(plan.solver.objective),
+            "max_violation": num(plan.solver.max_violation),
+            "stationarity": num(plan.solver.stationarity),
+            "collision": set.solver.collision,
+            "qp_s": plan.solver.qp_s,
+            "eval_s": plan.solver.eval_s,
+            "hessian_s": plan.solver.hessian_s,
+        },
+        "times": plan.times,
+        "controls": plan.controls,
+        "states": plan.states,
+        "prepath": pts(&plan.prepath),
+        "refined_path": pts(&plan.refined),
+        "min_clearance": {
+            "knot_chords": num(plan.min_clearance_knot_chords),
+            "flown": v.map(|v| num(v.min_clearance)).unwrap_or(Value::Null),
+        },
+        "verification": v,
+    })
+}
+
+/// Writes t, the 10 states and the 3 controls every 10 ms (re-simulated from the start hover
+/// with 1 ms RK4 steps, like the verifier).
+pub fn write_csv(scenario: &Scenario, plan: &Plan, w: &mut dyn Write) -> std::io::Result<()> {
+    writeln!(w, "t,x,y,z,vx,vy,vz,theta,phi,psi,T,u_theta,u_phi,u_T")?;
+    let Some(first) = plan.states.first() else { return Ok(()) };
+    let n = plan.controls.len();
+    let h = scenario.settings.final_time / n.max(1) as f64;
+    let steps = (h / 1e-3).round().max(1.0) as usize;
+    let dt = h / steps as f64;
+    let mut y = *first;
+    let p = &scenario.settings.vehicle;
+    for (i, u) in plan.controls.iter().enumerate() {
+        for k in 0..steps {
+            if k % 10 == 0 {
+                let t = (i * steps + k) as f64 * dt;
+                write!(w, "{t:.3}")?;
+                for v in y.iter().chain(u.iter()) {
+                    write!(w, ",{v}")?;
+                }
+                writeln!(w)?;
+            }
+            y = rk4_step(p, &y, u, dt);
+        }
+    }
+    let u = plan.controls.last().expect("non-empty");
+    write!(w, "{:.3}", n as f64 * h)?;
+    for v in y.iter().chain(u.iter()) {
+        write!(w, ",{v}")?;
+    }
+    writeln!(w)
+}
