@@ -24,6 +24,34 @@ pub enum Command {
     /// Plan a trajectory: roadmap, refined path, multiple-shooting NLP, independent verification.
     /// Exit 0 when the plan is verified safe, 1 when no safe plan was found, 2 on bad input.
     Plan(PlanArgs),
+    /// Run plans over scenarios and seeds and print the paper's Table II beside ours.
+    Bench(BenchArgs),
+}
+
+/// `hoverplan bench [--scenarios ...] [--seeds A..B] [--out bench.json]`
+#[derive(Debug, clap::Args)]
+pub struct BenchArgs {
+    /// Comma-separated built-in names or scenario files.
+    #[arg(long, default_value = "simple,maze,twostorey,cave", value_delimiter = ',')]
+    pub scenarios: Vec<String>,
+    /// Seeds as an inclusive range `A..B` (or a single seed).
+    #[arg(long, default_value = "1..10")]
+    pub seeds: String,
+    /// Write every run as JSON (atomically).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Collision constraint placement for every run.
+    #[arg(long, value_enum)]
+    pub collision: Option<CollisionArg>,
+    /// The NLP's first iterate for every run.
+    #[arg(long, value_enum)]
+    pub initial_guess: Option<GuessArg>,
+    /// Worker threads per plan (runs are sequential so timings stay comparable).
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// No progress bar.
+    #[arg(long, short)]
+    pub quiet: bool,
 }
 
 /// `hoverplan plan <scenario> [...]`
@@ -46,6 +74,10 @@ pub struct PlanArgs {
     /// Collision constraints on the flown curve (sub-step chords) or, as in the paper, on knot chords.
     #[arg(long, value_enum)]
     pub collision: Option<CollisionArg>,
+    /// The NLP's first iterate: the paper's hover knots along the path, or a tracked
+    /// minimum-jerk profile.
+    #[arg(long, value_enum)]
+    pub initial_guess: Option<GuessArg>,
     /// Worker threads (default: all cores). The plan is the same for any count.
     #[arg(long)]
     pub threads: Option<usize>,
@@ -64,6 +96,15 @@ pub enum SolverArg {
     Sqp,
     /// IPOPT, the paper's solver (needs a build with the `ipopt` feature).
     Ipopt,
+}
+
+/// Initial guesses.
+#[derive(Debug, Clone, Copy, ValueEnum)]
+pub enum GuessArg {
+    /// Knots spread along the refined path by arc length, at hover (the paper's).
+    Paper,
+    /// Minimum-jerk time-parametrization tracked by forward shooting.
+    Tracking,
 }
 
 /// Collision constraint placement.

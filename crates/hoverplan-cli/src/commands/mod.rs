@@ -1,5 +1,6 @@
 //! One module per command.
 
+mod bench;
 mod plan;
 mod roadmap;
 mod scenario;
@@ -13,6 +14,7 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Scenario(c) => scenario::run(c),
         Command::Roadmap(a) => roadmap::run(a),
         Command::Plan(a) => plan::run(a),
+        Command::Bench(a) => bench::run(a),
     }
 }
 

@@ -1,11 +1,27 @@
 //! `hoverplan plan`: the whole planner.
 
-use crate::args::{CollisionArg, PlanArgs, SolverArg};
-use hoverplan::nlp::CollisionMode;
+use crate::args::{CollisionArg, GuessArg, PlanArgs, SolverArg};
+use hoverplan::nlp::{CollisionMode, InitialGuess};
 use hoverplan::plan::{plan, plan_json, write_csv, Plan, PlanStatus};
 use hoverplan::scenario::Scenario;
 use std::process::ExitCode;
 use std::time::Instant;
+
+/// Applies the solver flags shared by `plan` and `bench` to a scenario's settings.
+pub fn apply_overrides(s: &mut Scenario, collision: Option<CollisionArg>, guess: Option<GuessArg>) {
+    if let Some(c) = collision {
+        s.settings.solver.collision = match c {
+            CollisionArg::Flown => CollisionMode::Flown,
+            CollisionArg::Paper => CollisionMode::Paper,
+        };
+    }
+    if let Some(g) = guess {
+        s.settings.solver.initial_guess = match g {
+            GuessArg::Paper => InitialGuess::Paper,
+            GuessArg::Tracking => InitialGuess::Tracking,
+        };
+    }
+}
 
 pub fn run(args: PlanArgs) -> anyhow::Result<ExitCode> {
     if args.solver == SolverArg::Ipopt {
@@ -16,12 +32,7 @@ pub fn run(args: PlanArgs) -> anyhow::Result<ExitCode> {
     let t = Instant::now();
     let mut s = Scenario::resolve(&args.scenario)?;
     let load_s = t.elapsed().as_secs_f64();
-    if let Some(c) = args.collision {
-        s.settings.solver.collision = match c {
-            CollisionArg::Flown => CollisionMode::Flown,
-            CollisionArg::Paper => CollisionMode::Paper,
-        };
-    }
+    apply_overrides(&mut s, args.collision, args.initial_guess);
     let seed = args.seed.unwrap_or(s.settings.seed);
     let p = super::with_threads(args.threads, || plan(&s, seed))?;
     if let Some(out) = &args.out {
@@ -70,6 +81,26 @@ fn print_summary(s: &Scenario, p: &Plan, load_s: f64, args: &PlanArgs) {
         sv.eval_s * 1e3,
         sv.hessian_s * 1e3
     );
+    if args.verbose {
+        println!(
+            "  {:>4} {:>13} {:>9} {:>9} {:>9} {:>9} {:>9} {:>6} {:>5}",
+            "it", "J", "viol", "stat", "step", "alpha", "radius", "rows", "qp it"
+        );
+        for (k, h) in sv.history.iter().enumerate() {
+            println!(
+                "  {:>4} {:>13.6e} {:>9.2e} {:>9.2e} {:>9.2e} {:>9.2e} {:>9.2e} {:>6} {:>5}",
+                k,
+                h.objective,
+                h.max_violation,
+                h.stationarity,
+                h.step,
+                h.alpha,
+                h.radius,
+                h.collision_rows,
+                h.qp_iterations
+            );
+        }
+    }
     if let Some(v) = &p.verification {
         println!(
             "  verified (1 ms rollout): min clearance {:.3} m at t = {:.2} s (d_min {}), knot chords {:.3} m, end error {:.4} m, end speed {:.4} m/s{}",

@@ -7,6 +7,6 @@ mod settings;
 pub mod sqp;
 pub mod transcription;
 
-pub use settings::{CollisionMode, SolverSettings};
+pub use settings::{CollisionMode, InitialGuess, SolverSettings};
 pub use sqp::{solve, SolveReport, SolverStatus};
 pub use transcription::{Evaluation, Transcription};

@@ -13,16 +13,33 @@ pub enum CollisionMode {
     Flown,
 }
 
+/// How the NLP's first iterate is built.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum InitialGuess {
+    /// The paper's: knots spread along the refined path by arc length, at hover.
+    Paper,
+    /// A minimum-jerk time-parametrization of the refined path tracked by forward shooting:
+    /// dynamically consistent except for the last interval.
+    Tracking,
+}
+
 /// Settings of the transcription and of the SQP solver.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct SolverSettings {
     /// Collision constraint placement.
     pub collision: CollisionMode,
+    /// The first iterate.
+    pub initial_guess: InitialGuess,
     /// SQP iteration limit.
     pub max_iterations: usize,
-    /// Largest constraint violation accepted at convergence (m, m/s, rad, N).
+    /// Largest dynamics defect accepted at convergence (m, m/s, rad, N).
     pub tol_violation: f64,
+    /// Largest collision-constraint violation accepted at convergence, m. The verifier checks
+    /// the true d_min on the flown curve independently; in flown mode the required distance
+    /// already carries the deviation margin.
+    pub tol_clearance: f64,
     /// Convergence when the step's largest component falls below this.
     pub tol_step: f64,
     /// Acceptable convergence when the constraints hold and J fell by less than this fraction
@@ -45,8 +62,10 @@ impl Default for SolverSettings {
     fn default() -> Self {
         SolverSettings {
             collision: CollisionMode::Flown,
+            initial_guess: InitialGuess::Paper,
             max_iterations: 100,
             tol_violation: 1e-6,
+            tol_clearance: 1e-4,
             tol_step: 1e-8,
             tol_stationarity: 1e-6,
             tol_objective: 1e-3,
@@ -71,6 +90,7 @@ impl SolverSettings {
             return Err(("solver.max_iterations", "0 (must be at least 1)".into()));
         }
         pos("solver.tol_violation", self.tol_violation)?;
+        pos("solver.tol_clearance", self.tol_clearance)?;
         pos("solver.tol_step", self.tol_step)?;
         pos("solver.tol_stationarity", self.tol_stationarity)?;
         pos("solver.tol_objective", self.tol_objective)?;

@@ -203,7 +203,7 @@ pub fn solve(tr: &Transcription, x0: &[f64], set: &SolverSettings, qp_solver: &m
         // The KKT stationarity residual at x with the QP's multipliers is H d (the QP's own
         // stationarity: H d + ∇J + Aᵀλ + Cᵀμ = 0), valid when the trust region is inactive.
         pr.stationarity = hess_times(&hess, d).iter().fold(0.0f64, |m, v| m.max(v.abs()));
-        let feasible = ev.max_violation <= set.tol_violation;
+        let feasible = ev.max_defect <= set.tol_violation && ev.max_collision <= set.tol_clearance;
         if feasible && pr.stationarity <= set.tol_stationarity && scaled_step < 0.9 * radius {
             return pr.finish(SolverStatus::Converged, x, it, &ev);
         }
@@ -225,12 +225,19 @@ pub fn solve(tr: &Transcription, x0: &[f64], set: &SolverSettings, qp_solver: &m
         let gd: f64 = ev.cost_grad.iter().zip(d).map(|(g, v)| g * v).sum();
         let lin_after: f64 = sol.x[n..].iter().map(|v| v.max(0.0)).sum();
         let pred = (-(gd + 0.5 * quad_form(&hess, d)) + rho_m * (ev.l1_violation - lin_after)).max(0.0);
+        // Full step first; its ratio of actual to predicted merit decrease steers the trust
+        // region. Only when the full step fails the Armijo test is it backtracked.
         let mut alpha = 1.0;
         let mut accepted = None;
+        let mut ratio = f64::NEG_INFINITY;
         while alpha >= 1e-4 {
             let xt: Vec<f64> = x.iter().zip(d).map(|(a, b)| a + alpha * b).collect();
             let trial = pr.evaluate(tr, &xt, false);
-            if trial.cost + rho_m * trial.l1_violation <= phi0 - 1e-4 * alpha * pred {
+            let phi = trial.cost + rho_m * trial.l1_violation;
+            if alpha == 1.0 && pred > 0.0 {
+                ratio = (phi0 - phi) / pred;
+            }
+            if phi <= phi0 - 1e-4 * alpha * pred {
                 accepted = Some(xt);
                 break;
             }
@@ -250,13 +257,14 @@ pub fn solve(tr: &Transcription, x0: &[f64], set: &SolverSettings, qp_solver: &m
             return pr.finish(SolverStatus::NumericalError, x, it + 1, &ev);
         };
         x = xn;
-        // Trust region: grow after a full step that reached it, shrink to what was accepted.
-        if alpha == 1.0 {
-            if scaled_step >= 0.9 * radius {
-                radius = (2.0 * radius).min(100.0);
-            }
-        } else {
+        // Trust region: grow after a full step that reached it and matched the model well,
+        // shrink when the model was poor, and to what was accepted after backtracking.
+        if alpha < 1.0 {
             radius = (alpha * scaled_step).max(1e-6);
+        } else if ratio > 0.75 && scaled_step >= 0.9 * radius {
+            radius = (2.0 * radius).min(100.0);
+        } else if ratio < 0.25 {
+            radius = (0.5 * radius.min(scaled_step)).max(1e-6);
         }
         tr.screen = screen_for(set, radius);
         // The elastic slacks' penalty caps the multipliers. Raise it only when the QP could not

@@ -57,6 +57,10 @@ pub struct Evaluation {
     pub l1_violation: f64,
     /// max(|h|, c⁺).
     pub max_violation: f64,
+    /// max |h| (dynamics defects only).
+    pub max_defect: f64,
+    /// max c⁺ (collision constraints only), m.
+    pub max_collision: f64,
     /// Smallest clearance of a constrained segment minus its required distance (m); +∞ when
     /// all are beyond the screen.
     pub min_slack: f64,
@@ -338,7 +342,7 @@ impl Transcription<'_> {
                 let d = it.end[r] - yi[r];
                 ev.defects[10 * k + r] = d;
                 ev.l1_violation += d.abs();
-                ev.max_violation = ev.max_violation.max(d.abs());
+                ev.max_defect = ev.max_defect.max(d.abs());
             }
             if let Some(jac) = it.jac {
                 let row0 = 10 * k;
@@ -367,11 +371,12 @@ impl Transcription<'_> {
             }
             for row in &it.rows {
                 ev.l1_violation += row.value.max(0.0);
-                ev.max_violation = ev.max_violation.max(row.value);
+                ev.max_collision = ev.max_collision.max(row.value);
             }
             ev.min_slack = ev.min_slack.min(it.slack);
             ev.collisions.extend(it.rows);
         }
+        ev.max_violation = ev.max_defect.max(ev.max_collision);
         ev
     }
 }

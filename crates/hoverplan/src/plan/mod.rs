@@ -5,12 +5,12 @@ mod export;
 mod guess;
 
 pub use export::{plan_json, write_csv};
-pub use guess::arc_length_guess;
+pub use guess::{arc_length_guess, tracking_guess};
 
 use crate::env::Vec3;
 use crate::model::{hover_state, Control, State};
 use crate::nlp::qp::ClarabelQp;
-use crate::nlp::{self, SolverStatus, Transcription};
+use crate::nlp::{self, InitialGuess, SolverStatus, Transcription};
 use crate::roadmap::{find_path, RoadmapError};
 use crate::scenario::Scenario;
 use crate::verify::{self, VerifyReport};
@@ -71,6 +71,9 @@ pub struct SolverSummary {
     pub hessian_s: f64,
     /// KKT stationarity residual at the end.
     pub stationarity: f64,
+    /// Per-iteration log.
+    #[serde(skip)]
+    pub history: Vec<crate::nlp::sqp::IterationLog>,
 }
 
 /// A plan: controls, knot states and everything that led to them.
@@ -130,6 +133,7 @@ pub fn plan(scenario: &Scenario, seed: u64) -> Plan {
             eval_s: 0.0,
             hessian_s: 0.0,
             stationarity: f64::NAN,
+            history: Vec::new(),
         },
         min_clearance_knot_chords: f64::NAN,
         verification: None,
@@ -152,7 +156,15 @@ pub fn plan(scenario: &Scenario, seed: u64) -> Plan {
     plan.refined = path.refined.clone();
 
     let t = Instant::now();
-    let (controls, states) = arc_length_guess(p, &path.refined, n);
+    let substeps = set.integrator.substeps(h);
+    let (controls, mut states) = match set.solver.initial_guess {
+        InitialGuess::Paper => arc_length_guess(p, &path.refined, n),
+        InitialGuess::Tracking => tracking_guess(p, &path.refined, n, set.final_time, substeps, &y0),
+    };
+    // The last knot is the fixed goal hover, whatever the guess reached.
+    if let Some(last) = states.last_mut() {
+        *last = yf;
+    }
     let refs: Vec<(Vec3, Vec3)> = states
         .windows(2)
         .map(|w| (Vec3::new(w[0][0], w[0][1], w[0][2]), Vec3::new(w[1][0], w[1][1], w[1][2])))
@@ -162,7 +174,7 @@ pub fn plan(scenario: &Scenario, seed: u64) -> Plan {
         env: &scenario.env,
         n,
         h,
-        substeps: set.integrator.substeps(h),
+        substeps,
         y0,
         yf,
         d_min: set.d_min,
@@ -186,6 +198,7 @@ pub fn plan(scenario: &Scenario, seed: u64) -> Plan {
         eval_s: rep.eval_s,
         hessian_s: rep.hessian_s,
         stationarity: rep.stationarity,
+        history: rep.history.clone(),
     };
     plan.min_clearance_knot_chords = plan
         .states

@@ -1,0 +1,132 @@
+//! `hoverplan bench`: Table II of the paper, measured here, beside the paper's numbers.
+
+use crate::args::BenchArgs;
+use hoverplan::plan::{plan, plan_json, PlanStatus};
+use hoverplan::scenario::Scenario;
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use serde_json::json;
+use std::io::IsTerminal;
+use std::process::ExitCode;
+use std::time::Instant;
+
+/// Table II (Core 2 Duo 2.8 GHz, Python + IPOPT + PQP, 10 successful runs each): PRM
+/// construction s, solver iterations, solver CPU s, CPU-to-flight-time ratio.
+fn paper_row(name: &str) -> Option<[f64; 4]> {
+    match name {
+        "simple" => Some([5.49, 9.2, 25.93, 0.48]),
+        "maze" => Some([22.89, 10.8, 62.52, 0.72]),
+        "twostorey" => Some([25.26, 13.1, 86.97, 0.86]),
+        "cave" => Some([9.46, 8.0, 27.37, 0.59]),
+        _ => None,
+    }
+}
+
+fn parse_seeds(s: &str) -> anyhow::Result<Vec<u64>> {
+    let bad = || anyhow::anyhow!("--seeds {s:?}: expected a seed or an inclusive range A..B, e.g. 1..10");
+    match s.split_once("..") {
+        Some((a, b)) => {
+            let (a, b): (u64, u64) = (a.trim().parse().map_err(|_| bad())?, b.trim().parse().map_err(|_| bad())?);
+            if a > b {
+                return Err(bad());
+            }
+            Ok((a..=b).collect())
+        }
+        None => Ok(vec![s.trim().parse().map_err(|_| bad())?]),
+    }
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    v.sort_by(f64::total_cmp);
+    let m = v.len() / 2;
+    if v.len() % 2 == 1 {
+        v[m]
+    } else {
+        0.5 * (v[m - 1] + v[m])
+    }
+}
+
+pub fn run(args: BenchArgs) -> anyhow::Result<ExitCode> {
+    let seeds = parse_seeds(&args.seeds)?;
+    let mut scenarios = Vec::new();
+    for name in &args.scenarios {
+        let t = Instant::now();
+        let mut s = Scenario::resolve(name)?;
+        super::plan::apply_overrides(&mut s, args.collision, args.initial_guess);
+        scenarios.push((s, t.elapsed().as_secs_f64()));
+    }
+    let bar = ProgressBar::new((scenarios.len() * seeds.len()) as u64);
+    if args.quiet || !std::io::stderr().is_terminal() {
+        bar.set_draw_target(ProgressDrawTarget::hidden());
+    }
+    bar.set_style(ProgressStyle::with_template("{bar:40} {pos}/{len} {msg}").expect("valid template"));
+    let mut runs = Vec::new();
+    let mut rows = Vec::new();
+    for (s, load_s) in &scenarios {
+        let mut prm = Vec::new();
+        let mut iters = Vec::new();
+        let mut cpu = Vec::new();
+        let mut ratio = Vec::new();
+        let mut ok = 0;
+        let mut min_clear = f64::INFINITY;
+        for &seed in &seeds {
+            bar.set_message(format!("{} seed {seed}", s.name));
+            let p = super::with_threads(args.threads, || plan(s, seed))?;
+            prm.push(p.timings.roadmap + p.timings.query);
+            iters.push(p.solver.iterations as f64);
+            cpu.push(p.timings.nlp);
+            ratio.push(p.timings.total / s.settings.final_time);
+            if p.status == PlanStatus::Success {
+                ok += 1;
+            }
+            if let Some(v) = &p.verification {
+                min_clear = min_clear.min(v.min_clearance);
+            }
+            runs.push(plan_json(s, &p, *load_s));
+            bar.inc(1);
+        }
+        rows.push((
+            s.name.clone(),
+            median(prm),
+            iters.iter().sum::<f64>() / iters.len() as f64,
+            median(cpu),
+            median(ratio),
+            ok,
+            min_clear,
+        ));
+    }
+    bar.finish_and_clear();
+    println!(
+        "{:<10} | {:>17} | {:>15} | {:>17} | {:>15} | {:>7} | {:>9}",
+        "scenario", "PRM s (paper)", "iters (paper)", "solver s (paper)", "ratio (paper)", "success", "min clr m"
+    );
+    for (name, prm, it, cpu, ratio, ok, clr) in &rows {
+        let p = paper_row(name)
+            .map(|r| r.map(|v| format!("{v}")))
+            .unwrap_or_else(|| ["-".into(), "-".into(), "-".into(), "-".into()]);
+        println!(
+            "{:<10} | {:>8.4} ({:>6}) | {:>6.1} ({:>6}) | {:>8.3} ({:>6}) | {:>6.4} ({:>6}) | {:>3}/{:<3} | {:>9.3}",
+            name,
+            prm,
+            p[0],
+            it,
+            p[1],
+            cpu,
+            p[2],
+            ratio,
+            p[3],
+            ok,
+            seeds.len(),
+            clr
+        );
+    }
+    println!("(ours: medians over seeds, iterations the mean; ratio = total plan time / tf; paper: Table II)");
+    if let Some(out) = &args.out {
+        let doc = json!({ "format": "hoverplan.bench/1", "seeds": seeds, "runs": runs });
+        hoverplan::atomic::write_atomic(out, serde_json::to_string_pretty(&doc)?.as_bytes())
+            .map_err(|e| anyhow::anyhow!("cannot write {}: {e}", out.display()))?;
+    }
+    Ok(ExitCode::SUCCESS)
+}
