@@ -104,3 +104,47 @@ fn roadmap_writes_its_json_contract_and_exit_codes() {
 
     assert_eq!(hoverplan(&["roadmap", "nowhere.toml"]).status.code(), Some(2));
 }
+
+#[test]
+fn plan_writes_the_plan_json_contract_and_csv() {
+    let dir = tempfile::tempdir().unwrap();
+    let (out, csv) = (dir.path().join("plan.json"), dir.path().join("traj.csv"));
+    let o =
+        hoverplan(&["plan", "simple", "--seed", "1", "--out", out.to_str().unwrap(), "--csv", csv.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}{}", stdout(&o), stderr(&o));
+    assert!(stdout(&o).starts_with("simple seed 1: success"), "{}", stdout(&o));
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    assert_eq!(v["format"], "hoverplan.plan/1");
+    assert_eq!(v["status"], "success");
+    assert_eq!(v["seed"], 1);
+    for k in ["name", "mesh", "d_min", "start", "goal", "final_time", "horizon_steps"] {
+        assert!(!v["scenario"][k].is_null(), "scenario.{k}");
+    }
+    for k in ["load", "roadmap", "query", "refine", "nlp", "verify", "total"] {
+        assert!(v["timings_s"][k].as_f64().is_some(), "timings_s.{k}");
+    }
+    for k in ["name", "iterations", "objective", "max_violation"] {
+        assert!(!v["solver"][k].is_null(), "solver.{k}");
+    }
+    let n = v["scenario"]["horizon_steps"].as_u64().unwrap() as usize;
+    assert_eq!(v["times"].as_array().unwrap().len(), n + 1);
+    assert_eq!(v["controls"].as_array().unwrap().len(), n);
+    assert_eq!(v["states"].as_array().unwrap().len(), n + 1);
+    assert_eq!(v["states"][0].as_array().unwrap().len(), 10);
+    assert!(v["min_clearance"]["flown"].as_f64().unwrap() >= 0.5);
+    assert!(v["min_clearance"]["knot_chords"].as_f64().is_some());
+    assert!(!v["prepath"].as_array().unwrap().is_empty() && !v["refined_path"].as_array().unwrap().is_empty());
+    // 10 ms rows over 40 s, plus the header and the final row.
+    let text = std::fs::read_to_string(&csv).unwrap();
+    assert_eq!(text.lines().next().unwrap(), "t,x,y,z,vx,vy,vz,theta,phi,psi,T,u_theta,u_phi,u_T");
+    assert_eq!(text.lines().count(), 1 + 4000 + 1);
+}
+
+#[test]
+fn plan_bad_input_exits_2() {
+    let o = hoverplan(&["plan", "simple", "--solver", "ipopt"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("ipopt"), "{}", stderr(&o));
+    assert_eq!(hoverplan(&["plan", "no-such.toml"]).status.code(), Some(2));
+    assert_eq!(hoverplan(&["bench", "--seeds", "5..1"]).status.code(), Some(2));
+}

@@ -38,6 +38,11 @@ pub struct CollisionRow {
     pub grad: Vec<(usize, f64)>,
     /// Interval (1-based).
     pub interval: usize,
+    /// What the row constrains within its interval: the triangle index (flown mode), or a
+    /// contact chord's key; 0 for the paper's single row.
+    pub key: u64,
+    /// The sub-step chord (its first sub-step index) the row is on.
+    pub chord: usize,
 }
 
 /// Everything the SQP needs at one point.
@@ -293,12 +298,12 @@ impl Transcription<'_> {
                 }
                 cands.sort_by(|x, y| x.0.cmp(&y.0).then(y.3.total_cmp(&x.3)).then(x.1.cmp(&y.1)));
                 cands.dedup_by_key(|c| c.0);
-                for (_, ka, kb, value, ga, gb) in cands {
+                for (key, ka, kb, value, ga, gb) in cands {
                     {
                         slack = slack.min(-value);
                         if !derivs {
                             if value > 0.0 {
-                                rows.push(CollisionRow { value, grad: Vec::new(), interval: i });
+                                rows.push(CollisionRow { value, grad: Vec::new(), interval: i, key, chord: ka });
                             }
                             continue;
                         }
@@ -327,7 +332,7 @@ impl Transcription<'_> {
                                 grad.extend(du.into_iter().enumerate().map(|(c, v)| (self.u_col(i) + c, v)));
                             }
                         }
-                        rows.push(CollisionRow { value, grad, interval: i });
+                        rows.push(CollisionRow { value, grad, interval: i, key, chord: ka });
                     }
                 }
                 let end = *states.last().expect("non-empty");

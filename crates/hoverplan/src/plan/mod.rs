@@ -105,6 +105,46 @@ pub struct Plan {
     pub message: Option<String>,
 }
 
+/// The scenario's NLP around a refined path, and its initial guess (per
+/// `solver.initial_guess`).
+pub fn transcription<'a>(scenario: &'a Scenario, refined: &[Vec3]) -> (Transcription<'a>, Vec<f64>) {
+    let set = &scenario.settings;
+    let p = &set.vehicle;
+    let n = set.horizon_steps;
+    let h = set.final_time / n as f64;
+    let y0 = hover_state(p, set.start, 0.0);
+    let yf = hover_state(p, set.goal, 0.0);
+    let substeps = set.integrator.substeps(h);
+    let (controls, mut states) = match set.solver.initial_guess {
+        InitialGuess::Paper => arc_length_guess(p, refined, n),
+        InitialGuess::Tracking => tracking_guess(p, refined, n, set.final_time, substeps, &y0),
+    };
+    // The last knot is the fixed goal hover, whatever the guess reached.
+    if let Some(last) = states.last_mut() {
+        *last = yf;
+    }
+    let refs: Vec<(Vec3, Vec3)> = states
+        .windows(2)
+        .map(|w| (Vec3::new(w[0][0], w[0][1], w[0][2]), Vec3::new(w[1][0], w[1][1], w[1][2])))
+        .collect();
+    let tr = Transcription {
+        params: p,
+        env: &scenario.env,
+        n,
+        h,
+        substeps,
+        y0,
+        yf,
+        d_min: set.d_min,
+        mode: set.solver.collision,
+        refs,
+        guide: refined.to_vec(),
+        screen: set.solver.screen_margin,
+    };
+    let x0 = tr.pack(&controls, &states);
+    (tr, x0)
+}
+
 /// Plans the scenario with `seed`.
 pub fn plan(scenario: &Scenario, seed: u64) -> Plan {
     let t0 = Instant::now();
@@ -113,7 +153,6 @@ pub fn plan(scenario: &Scenario, seed: u64) -> Plan {
     let n = set.horizon_steps;
     let h = set.final_time / n as f64;
     let y0 = hover_state(p, set.start, 0.0);
-    let yf = hover_state(p, set.goal, 0.0);
     let mut plan = Plan {
         status: PlanStatus::NoPath,
         seed,
@@ -156,34 +195,7 @@ pub fn plan(scenario: &Scenario, seed: u64) -> Plan {
     plan.refined = path.refined.clone();
 
     let t = Instant::now();
-    let substeps = set.integrator.substeps(h);
-    let (controls, mut states) = match set.solver.initial_guess {
-        InitialGuess::Paper => arc_length_guess(p, &path.refined, n),
-        InitialGuess::Tracking => tracking_guess(p, &path.refined, n, set.final_time, substeps, &y0),
-    };
-    // The last knot is the fixed goal hover, whatever the guess reached.
-    if let Some(last) = states.last_mut() {
-        *last = yf;
-    }
-    let refs: Vec<(Vec3, Vec3)> = states
-        .windows(2)
-        .map(|w| (Vec3::new(w[0][0], w[0][1], w[0][2]), Vec3::new(w[1][0], w[1][1], w[1][2])))
-        .collect();
-    let tr = Transcription {
-        params: p,
-        env: &scenario.env,
-        n,
-        h,
-        substeps,
-        y0,
-        yf,
-        d_min: set.d_min,
-        mode: set.solver.collision,
-        refs,
-        guide: path.refined.clone(),
-        screen: set.solver.screen_margin,
-    };
-    let x0 = tr.pack(&controls, &states);
+    let (tr, x0) = transcription(scenario, &path.refined);
     let rep = nlp::solve(&tr, &x0, &set.solver, &mut ClarabelQp);
     plan.timings.nlp = t.elapsed().as_secs_f64();
     plan.controls = (1..=n).map(|i| tr.control(&rep.x, i)).collect();

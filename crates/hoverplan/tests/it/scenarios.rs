@@ -107,3 +107,17 @@ fn json_scenarios_load_and_mesh_errors_name_the_mesh() {
     let e = Scenario::resolve("no-such-scenario").unwrap_err();
     assert!(e.to_string().contains("simple, maze, twostorey, cave"), "{e}");
 }
+
+#[test]
+fn the_readme_scenario_example_parses_with_its_documented_defaults() {
+    let readme = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../README.md")).unwrap();
+    let start = readme.find("```toml\n").expect("README has a TOML example") + 8;
+    let end = start + readme[start..].find("```").unwrap();
+    let s: hoverplan::scenario::ScenarioSettings = toml::from_str(&readme[start..end]).unwrap();
+    let defaults = Scenario::resolve("simple").unwrap().settings;
+    assert_eq!(s.solver, defaults.solver, "README [solver] must show the defaults");
+    assert_eq!(s.roadmap.k_neighbors, defaults.roadmap.k_neighbors);
+    assert_eq!(s.roadmap.edges, defaults.roadmap.edges);
+    assert_eq!(s.integrator, defaults.integrator);
+    assert!((s.vehicle.thrust_max - defaults.vehicle.thrust_max).abs() < 1e-9);
+}

@@ -1,0 +1,204 @@
+//! The NLP and the SQP: derivatives against finite differences, KKT conditions at the solution,
+//! convergence from a perturbed guess, and whole plans that verify.
+
+use hoverplan::env::{Environment, TriangleSoup, Vec3};
+use hoverplan::model::hover_state;
+use hoverplan::nlp::qp::ClarabelQp;
+use hoverplan::nlp::{solve, CollisionMode, SolverStatus};
+use hoverplan::plan::{plan, transcription, PlanStatus};
+use hoverplan::roadmap::find_path;
+use hoverplan::scenario::{builtin, Scenario};
+use hoverplan::verify::{dense_rollout, verify};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use std::path::{Path, PathBuf};
+
+/// Open space: one small triangle 50 m below, N = 3, a 3.4 m hop in 9 s.
+fn tiny() -> Scenario {
+    let soup = TriangleSoup {
+        vertices: vec![[0.0, 0.0, -50.0], [1.0, 0.0, -50.0], [0.0, 1.0, -50.0]],
+        triangles: vec![[0, 1, 2]],
+    };
+    let env = Environment::from_soup(&soup, Path::new("tiny")).unwrap();
+    let mut settings = builtin::generate("simple").unwrap().0;
+    settings.name = Some("tiny".into());
+    settings.bounds_min = [-5.0, -5.0, -5.0];
+    settings.bounds_max = [5.0, 5.0, 5.0];
+    settings.start = [0.0, 0.0, 0.0];
+    settings.goal = [3.0, 1.0, 1.0];
+    settings.horizon_steps = 3;
+    settings.final_time = 9.0;
+    Scenario::from_parts(settings, env, "tiny".into(), PathBuf::from("tiny"), "tiny").unwrap()
+}
+
+/// Solves a small dense system by Gaussian elimination with partial pivoting.
+fn solve_dense(mut a: Vec<Vec<f64>>, mut b: Vec<f64>) -> Vec<f64> {
+    let n = b.len();
+    for k in 0..n {
+        let p = (k..n).max_by(|&i, &j| a[i][k].abs().total_cmp(&a[j][k].abs())).unwrap();
+        a.swap(k, p);
+        b.swap(k, p);
+        for i in k + 1..n {
+            let f = a[i][k] / a[k][k];
+            for j in k..n {
+                a[i][j] -= f * a[k][j];
+            }
+            b[i] -= f * b[k];
+        }
+    }
+    let mut x = vec![0.0; n];
+    for k in (0..n).rev() {
+        x[k] = (b[k] - (k + 1..n).map(|j| a[k][j] * x[j]).sum::<f64>()) / a[k][k];
+    }
+    x
+}
+
+#[test]
+fn kkt_conditions_hold_at_the_solution_of_a_tiny_problem() {
+    let s = tiny();
+    let path = [Vec3::from(s.settings.start), Vec3::from(s.settings.goal)];
+    let (tr, x0) = transcription(&s, &path);
+    let rep = solve(&tr, &x0, &s.settings.solver, &mut ClarabelQp);
+    assert_eq!(rep.status, SolverStatus::Converged, "{rep:?}");
+    let ev = tr.evaluate(&rep.x, true);
+    assert!(ev.max_defect <= 1e-6, "defects {}", ev.max_defect);
+    assert!(ev.collisions.iter().all(|c| c.value < 0.0), "no collision row may be active");
+    let (lo, hi) = tr.bounds();
+    assert!(rep.x.iter().zip(lo.iter().zip(&hi)).all(|(x, (l, h))| *x > l + 1e-6 && *x < h - 1e-6), "bounds inactive");
+    // Stationarity: ∇J + Aᵀλ = 0 for the least-squares multipliers λ.
+    let (m, n) = (ev.defects.len(), tr.dim());
+    let mut a = vec![vec![0.0; n]; m];
+    for &(r, c, v) in &ev.defect_jac {
+        a[r][c] += v;
+    }
+    let g = &ev.cost_grad;
+    let aat: Vec<Vec<f64>> =
+        (0..m).map(|i| (0..m).map(|j| (0..n).map(|k| a[i][k] * a[j][k]).sum()).collect()).collect();
+    let rhs: Vec<f64> = (0..m).map(|i| -(0..n).map(|k| a[i][k] * g[k]).sum::<f64>()).collect();
+    let lambda = solve_dense(aat, rhs);
+    let resid = (0..n).map(|k| (g[k] + (0..m).map(|i| a[i][k] * lambda[i]).sum::<f64>()).abs()).fold(0.0, f64::max);
+    let scale = g.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    assert!(resid <= 1e-4 * scale.max(1e-3), "stationarity residual {resid} (gradient scale {scale})");
+}
+
+#[test]
+fn a_perturbed_guess_converges_to_the_same_objective() {
+    let s = tiny();
+    let path = [Vec3::from(s.settings.start), Vec3::from(s.settings.goal)];
+    let (tr, x0) = transcription(&s, &path);
+    let base = solve(&tr, &x0, &s.settings.solver, &mut ClarabelQp);
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    for _ in 0..3 {
+        let x: Vec<f64> = x0.iter().map(|v| v + rng.random_range(-0.02..0.02)).collect();
+        let rep = solve(&tr, &x, &s.settings.solver, &mut ClarabelQp);
+        assert_eq!(rep.status, SolverStatus::Converged);
+        assert!(
+            (rep.objective - base.objective).abs() <= 1e-4 * base.objective,
+            "{} vs {}",
+            rep.objective,
+            base.objective
+        );
+    }
+}
+
+#[test]
+fn defect_and_collision_jacobians_match_finite_differences() {
+    for mode in [CollisionMode::Flown, CollisionMode::Paper] {
+        let mut s = Scenario::resolve("simple").unwrap();
+        s.settings.solver.collision = mode;
+        let (_, r) = find_path(&s, 1);
+        let (tr, x0) = transcription(&s, &r.unwrap().refined);
+        // Move off the hover guess so the dynamics are nonlinear and chords come near walls.
+        let mut rng = ChaCha8Rng::seed_from_u64(9);
+        let x: Vec<f64> = x0.iter().map(|v| v + rng.random_range(-0.05..0.05)).collect();
+        let ev = tr.evaluate(&x, true);
+        assert!(!ev.collisions.is_empty(), "{mode:?}: the test needs collision rows");
+        let n = tr.dim();
+        let mut checked_rows = 0;
+        for c in (0..n).step_by(7) {
+            let eps = 1e-6;
+            let (mut xp, mut xm) = (x.clone(), x.clone());
+            xp[c] += eps;
+            xm[c] -= eps;
+            let (ep, em) = (tr.evaluate(&xp, true), tr.evaluate(&xm, true));
+            for r in 0..ev.defects.len() {
+                let fd = (ep.defects[r] - em.defects[r]) / (2.0 * eps);
+                let ex: f64 = ev.defect_jac.iter().filter(|t| t.0 == r && t.1 == c).map(|t| t.2).sum();
+                assert!((fd - ex).abs() <= 1e-5 * ex.abs().max(1.0), "{mode:?} defect {r} col {c}: {ex} vs {fd}");
+            }
+            for row in &ev.collisions {
+                let find = |e: &hoverplan::nlp::Evaluation| {
+                    e.collisions
+                        .iter()
+                        .find(|q| q.interval == row.interval && q.key == row.key && q.chord == row.chord)
+                        .map(|q| q.value)
+                };
+                // Rows whose nearest piece changed under the perturbation are not comparable.
+                let (Some(vp), Some(vm)) = (find(&ep), find(&em)) else { continue };
+                let fd = (vp - vm) / (2.0 * eps);
+                let ex: f64 = row.grad.iter().filter(|g| g.0 == c).map(|g| g.1).sum();
+                assert!((fd - ex).abs() <= 1e-4 * ex.abs().max(1.0), "{mode:?} row {row:?} col {c}: {ex} vs {fd}");
+                checked_rows += 1;
+            }
+        }
+        assert!(checked_rows > 10, "{mode:?}: only {checked_rows} row derivatives compared");
+    }
+}
+
+#[test]
+fn simple_plans_verify_and_the_discrete_map_matches_a_1ms_reference() {
+    let s = Scenario::resolve("simple").unwrap();
+    let p = plan(&s, 1);
+    assert_eq!(p.status, PlanStatus::Success, "{:?}", p.message);
+    let v = p.verification.as_ref().unwrap();
+    assert!(v.safe && v.min_clearance >= s.settings.d_min);
+    assert_eq!(p.states.len(), s.settings.horizon_steps + 1);
+    assert_eq!(*p.states.last().unwrap(), hover_state(&s.settings.vehicle, s.settings.goal, 0.0));
+    // The solver's knots against the independent 1 ms rollout of the same controls.
+    let h = s.settings.final_time / s.settings.horizon_steps as f64;
+    let dense = dense_rollout(&s.settings.vehicle, &p.states[0], &p.controls, h);
+    let per = (dense.len() - 1) / p.controls.len();
+    for (i, knot) in p.states.iter().enumerate() {
+        let d = &dense[i * per];
+        let err = ((d[0] - knot[0]).powi(2) + (d[1] - knot[1]).powi(2) + (d[2] - knot[2]).powi(2)).sqrt();
+        assert!(err < 0.01, "knot {i}: discrete map {err} m from the 1 ms reference");
+    }
+}
+
+#[test]
+fn plans_are_identical_for_one_and_two_threads() {
+    let s = Scenario::resolve("twostorey").unwrap();
+    let run = |t: usize| rayon::ThreadPoolBuilder::new().num_threads(t).build().unwrap().install(|| plan(&s, 2));
+    let (a, b) = (run(1), run(2));
+    assert_eq!(a.status, b.status);
+    let bits = |p: &hoverplan::plan::Plan| p.controls.iter().flatten().map(|v| v.to_bits()).collect::<Vec<_>>();
+    assert_eq!(bits(&a), bits(&b));
+    assert_eq!(a.solver.iterations, b.solver.iterations);
+}
+
+#[test]
+fn the_verifier_catches_a_control_perturbed_into_a_wall() {
+    let s = Scenario::resolve("simple").unwrap();
+    let p = plan(&s, 1);
+    assert_eq!(p.status, PlanStatus::Success);
+    let h = s.settings.final_time / s.settings.horizon_steps as f64;
+    let mut controls = p.controls.clone();
+    // Full roll toward −y (the wall at y = 0) during the second interval.
+    controls[1][1] = -0.3;
+    let (rep, _) = verify(&s.env, &s.settings.vehicle, &p.states[0], &controls, h, s.settings.goal, s.settings.d_min);
+    assert!(!rep.safe);
+    assert!(rep.min_clearance < s.settings.d_min, "{rep:?}");
+    assert!(rep.min_clearance_time > h, "the violation starts after the perturbed interval begins: {rep:?}");
+}
+
+/// The acceptance run (slow in debug builds): seeds 1..10 on all four scenarios.
+#[test]
+#[ignore]
+fn seeds_one_to_ten_on_every_builtin() {
+    for name in builtin::NAMES {
+        let s = Scenario::resolve(name).unwrap();
+        let ok = (1..=10).filter(|&seed| plan(&s, seed).status == PlanStatus::Success).count();
+        eprintln!("{name}: {ok}/10 verified");
+        assert_eq!(ok, 10, "{name}");
+    }
+}
