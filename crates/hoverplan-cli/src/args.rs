@@ -26,6 +26,19 @@ pub enum Command {
     Plan(PlanArgs),
     /// Run plans over scenarios and seeds and print the paper's Table II beside ours.
     Bench(BenchArgs),
+    /// Check a plan.json independently: re-simulate its controls with 1 ms steps, exact clearance
+    /// of the whole flown curve, bounds, end hover. Exit 0 safe, 1 unsafe, 2 bad input.
+    Verify(VerifyArgs),
+}
+
+/// `hoverplan verify <plan.json> [--scenario <file-or-name>]`
+#[derive(Debug, clap::Args)]
+pub struct VerifyArgs {
+    /// The plan file.
+    pub plan: PathBuf,
+    /// The scenario to check against (default: the built-in or mesh named in the plan).
+    #[arg(long)]
+    pub scenario: Option<String>,
 }
 
 /// `hoverplan bench [--scenarios ...] [--seeds A..B] [--out bench.json]`

@@ -148,3 +148,47 @@ fn plan_bad_input_exits_2() {
     assert_eq!(hoverplan(&["plan", "no-such.toml"]).status.code(), Some(2));
     assert_eq!(hoverplan(&["bench", "--seeds", "5..1"]).status.code(), Some(2));
 }
+
+#[test]
+fn verify_passes_a_plan_and_catches_tampering() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("plan.json");
+    let o = hoverplan(&["plan", "simple", "--seed", "2", "--out", out.to_str().unwrap(), "-q"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stdout(&o));
+    let o = hoverplan(&["verify", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}{}", stdout(&o), stderr(&o));
+    assert!(stdout(&o).starts_with("safe"));
+
+    // One command rolled hard toward the wall at y = 0: unsafe, with the time of the violation.
+    let mut v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    v["controls"][1][1] = serde_json::json!(-0.3);
+    let bad = dir.path().join("bad.json");
+    std::fs::write(&bad, v.to_string()).unwrap();
+    let o = hoverplan(&["verify", bad.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1), "{}", stdout(&o));
+    let line = stdout(&o).lines().find(|l| l.contains("clearance")).unwrap().to_string();
+    assert!(line.contains("FAIL") && line.contains("at t = "), "{line}");
+
+    // Truncated, wrong format tag, missing controls: exit 2 naming the problem.
+    let text = std::fs::read_to_string(&out).unwrap();
+    let cases = [
+        ("trunc.json", text[..text.len() / 2].to_string(), "not a valid plan.json"),
+        ("tag.json", text.replace("hoverplan.plan/1", "something/9"), "format"),
+        (
+            "nan.json",
+            {
+                let mut w = v.clone();
+                w["controls"][0][0] = serde_json::json!("x");
+                w.to_string()
+            },
+            "not a valid plan.json",
+        ),
+    ];
+    for (name, body, want) in cases {
+        let p = dir.path().join(name);
+        std::fs::write(&p, body).unwrap();
+        let o = hoverplan(&["verify", p.to_str().unwrap()]);
+        assert_eq!(o.status.code(), Some(2), "{name}");
+        assert!(stderr(&o).contains(want) && stderr(&o).contains(name), "{name}: {}", stderr(&o));
+    }
+}

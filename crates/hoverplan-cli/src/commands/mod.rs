@@ -4,6 +4,7 @@ mod bench;
 mod plan;
 mod roadmap;
 mod scenario;
+mod verify;
 
 use crate::args::{Cli, Command};
 use std::process::ExitCode;
@@ -15,6 +16,7 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Roadmap(a) => roadmap::run(a),
         Command::Plan(a) => plan::run(a),
         Command::Bench(a) => bench::run(a),
+        Command::Verify(a) => verify::run(a),
     }
 }
 

@@ -3,6 +3,10 @@
 //! the mesh with exact segment clearance between consecutive states, the state and control
 //! bounds, and the end hover at the goal.
 
+mod plan_file;
+
+pub use plan_file::{PlanFile, PlanFileError, PlanScenario};
+
 use crate::env::{Environment, Vec3};
 use crate::model::{rk4_step, Control, State, VehicleParams};
 use serde::Serialize;
