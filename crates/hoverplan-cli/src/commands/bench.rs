@@ -75,7 +75,8 @@ pub fn run(args: BenchArgs) -> anyhow::Result<ExitCode> {
             bar.set_message(format!("{} seed {seed}", s.name));
             let p = super::with_threads(args.threads, || plan(s, seed))?;
             prm.push(p.timings.roadmap + p.timings.query);
-            iters.push(p.solver.iterations as f64);
+            // All attempts count (a fallback solve adds its iterations).
+            iters.push(p.solver.attempts.iter().map(|a| a.iterations).sum::<usize>() as f64);
             cpu.push(p.timings.nlp);
             ratio.push(p.timings.total / s.settings.final_time);
             if p.status == PlanStatus::Success {
@@ -122,7 +123,11 @@ pub fn run(args: BenchArgs) -> anyhow::Result<ExitCode> {
             clr
         );
     }
-    println!("(ours: medians over seeds, iterations the mean; ratio = total plan time / tf; paper: Table II)");
+    println!(
+        "(ours: medians over seeds; iterations the mean, summed over fallback attempts; solver s includes all \
+         attempts; ratio = total plan time / tf; min clr = smallest verified flown clearance over all runs; \
+         paper: Table II)"
+    );
     if let Some(out) = &args.out {
         let doc = json!({ "format": "hoverplan.bench/1", "seeds": seeds, "runs": runs });
         hoverplan::atomic::write_atomic(out, serde_json::to_string_pretty(&doc)?.as_bytes())

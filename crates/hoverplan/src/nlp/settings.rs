@@ -32,6 +32,9 @@ pub struct SolverSettings {
     pub collision: CollisionMode,
     /// The first iterate.
     pub initial_guess: InitialGuess,
+    /// When the solve from `initial_guess` gives no verified plan, solve once more from the
+    /// other guess.
+    pub fallback_guess: bool,
     /// SQP iteration limit.
     pub max_iterations: usize,
     /// Largest dynamics defect accepted at convergence (m, m/s, rad, N).
@@ -63,6 +66,7 @@ impl Default for SolverSettings {
         SolverSettings {
             collision: CollisionMode::Flown,
             initial_guess: InitialGuess::Paper,
+            fallback_guess: true,
             max_iterations: 100,
             tol_violation: 1e-6,
             tol_clearance: 1e-4,

@@ -59,6 +59,8 @@ pub fn plan_json(scenario: &Scenario, plan: &Plan, load_s: f64) -> Value {
             "qp_s": plan.solver.qp_s,
             "eval_s": plan.solver.eval_s,
             "hessian_s": plan.solver.hessian_s,
+            "initial_guess": plan.solver.initial_guess,
+            "attempts": plan.solver.attempts,
         },
         "times": plan.times,
         "controls": plan.controls,

@@ -71,9 +71,26 @@ pub struct SolverSummary {
     pub hessian_s: f64,
     /// KKT stationarity residual at the end.
     pub stationarity: f64,
-    /// Per-iteration log.
+    /// Per-iteration log (of the last attempt).
     #[serde(skip)]
     pub history: Vec<crate::nlp::sqp::IterationLog>,
+    /// The initial guess of the reported solve.
+    pub initial_guess: InitialGuess,
+    /// Every solve tried, in order.
+    pub attempts: Vec<Attempt>,
+}
+
+/// One solve of the NLP from one initial guess.
+#[derive(Debug, Clone, Serialize)]
+pub struct Attempt {
+    /// The guess it started from.
+    pub initial_guess: InitialGuess,
+    /// How the solver stopped.
+    pub solver_status: SolverStatus,
+    /// SQP iterations.
+    pub iterations: usize,
+    /// The plan status it led to.
+    pub status: PlanStatus,
 }
 
 /// A plan: controls, knot states and everything that led to them.
@@ -108,6 +125,15 @@ pub struct Plan {
 /// The scenario's NLP around a refined path, and its initial guess (per
 /// `solver.initial_guess`).
 pub fn transcription<'a>(scenario: &'a Scenario, refined: &[Vec3]) -> (Transcription<'a>, Vec<f64>) {
+    transcription_with(scenario, refined, scenario.settings.solver.initial_guess)
+}
+
+/// Like [`transcription`], with the initial guess chosen by the caller.
+pub fn transcription_with<'a>(
+    scenario: &'a Scenario,
+    refined: &[Vec3],
+    guess: InitialGuess,
+) -> (Transcription<'a>, Vec<f64>) {
     let set = &scenario.settings;
     let p = &set.vehicle;
     let n = set.horizon_steps;
@@ -115,7 +141,7 @@ pub fn transcription<'a>(scenario: &'a Scenario, refined: &[Vec3]) -> (Transcrip
     let y0 = hover_state(p, set.start, 0.0);
     let yf = hover_state(p, set.goal, 0.0);
     let substeps = set.integrator.substeps(h);
-    let (controls, mut states) = match set.solver.initial_guess {
+    let (controls, mut states) = match guess {
         InitialGuess::Paper => arc_length_guess(p, refined, n),
         InitialGuess::Tracking => tracking_guess(p, refined, n, set.final_time, substeps, &y0),
     };
@@ -173,6 +199,8 @@ pub fn plan(scenario: &Scenario, seed: u64) -> Plan {
             hessian_s: 0.0,
             stationarity: f64::NAN,
             history: Vec::new(),
+            initial_guess: set.solver.initial_guess,
+            attempts: Vec::new(),
         },
         min_clearance_knot_chords: f64::NAN,
         verification: None,
@@ -194,24 +222,64 @@ pub fn plan(scenario: &Scenario, seed: u64) -> Plan {
     plan.prepath = path.prepath.points.clone();
     plan.refined = path.refined.clone();
 
-    let t = Instant::now();
-    let (tr, x0) = transcription(scenario, &path.refined);
-    let rep = nlp::solve(&tr, &x0, &set.solver, &mut ClarabelQp);
-    plan.timings.nlp = t.elapsed().as_secs_f64();
-    plan.controls = (1..=n).map(|i| tr.control(&rep.x, i)).collect();
-    plan.states = (0..=n).map(|j| tr.state(&rep.x, j)).collect();
-    plan.solver = SolverSummary {
-        name: "sqp".into(),
-        status: Some(rep.status),
-        iterations: rep.iterations,
-        objective: rep.objective,
-        max_violation: rep.max_violation,
-        qp_s: rep.qp_s,
-        eval_s: rep.eval_s,
-        hessian_s: rep.hessian_s,
-        stationarity: rep.stationarity,
-        history: rep.history.clone(),
-    };
+    // The configured guess first; if it does not give a verified plan and `fallback_guess` is
+    // set, the other guess once more (the attempts are reported).
+    let mut guesses = vec![set.solver.initial_guess];
+    if set.solver.fallback_guess {
+        guesses.push(match set.solver.initial_guess {
+            InitialGuess::Paper => InitialGuess::Tracking,
+            InitialGuess::Tracking => InitialGuess::Paper,
+        });
+    }
+    let mut report = None;
+    for guess in guesses {
+        let t = Instant::now();
+        let (tr, x0) = transcription_with(scenario, &path.refined, guess);
+        let rep = nlp::solve(&tr, &x0, &set.solver, &mut ClarabelQp);
+        plan.timings.nlp += t.elapsed().as_secs_f64();
+        plan.controls = (1..=n).map(|i| tr.control(&rep.x, i)).collect();
+        plan.states = (0..=n).map(|j| tr.state(&rep.x, j)).collect();
+        plan.solver = SolverSummary {
+            name: "sqp".into(),
+            status: Some(rep.status),
+            iterations: rep.iterations,
+            objective: rep.objective,
+            max_violation: rep.max_violation,
+            qp_s: rep.qp_s,
+            eval_s: rep.eval_s,
+            hessian_s: rep.hessian_s,
+            stationarity: rep.stationarity,
+            history: rep.history.clone(),
+            initial_guess: guess,
+            attempts: std::mem::take(&mut plan.solver.attempts),
+        };
+        let t = Instant::now();
+        let (rv, _) = verify::verify(&scenario.env, p, &y0, &plan.controls, h, set.goal, set.d_min);
+        plan.timings.verify += t.elapsed().as_secs_f64();
+        plan.status = match rep.status {
+            SolverStatus::Converged if rv.safe => PlanStatus::Success,
+            SolverStatus::Converged => PlanStatus::Unsafe,
+            SolverStatus::Infeasible => PlanStatus::Infeasible,
+            SolverStatus::MaxIterations | SolverStatus::NumericalError => PlanStatus::NotConverged,
+        };
+        plan.solver.attempts.push(Attempt {
+            initial_guess: guess,
+            solver_status: rep.status,
+            iterations: rep.iterations,
+            status: plan.status,
+        });
+        plan.message = (plan.status != PlanStatus::Success).then(|| match plan.status {
+            PlanStatus::Unsafe => format!(
+                "the solver converged but verification failed: min clearance {:.3} m at t = {:.2} s (d_min {}), end error {:.3} m, end speed {:.3} m/s",
+                rv.min_clearance, rv.min_clearance_time, set.d_min, rv.end_position_error, rv.end_speed
+            ),
+            _ => format!("solver stopped: {:?} after {} iterations, max violation {:.2e}", rep.status, rep.iterations, rep.max_violation),
+        });
+        report = Some(rv);
+        if plan.status == PlanStatus::Success {
+            break;
+        }
+    }
     plan.min_clearance_knot_chords = plan
         .states
         .windows(2)
@@ -222,26 +290,7 @@ pub fn plan(scenario: &Scenario, seed: u64) -> Plan {
                 .distance
         })
         .fold(f64::INFINITY, f64::min);
-
-    let t = Instant::now();
-    let (report, _) = verify::verify(&scenario.env, p, &y0, &plan.controls, h, set.goal, set.d_min);
-    plan.timings.verify = t.elapsed().as_secs_f64();
-    plan.status = match rep.status {
-        SolverStatus::Converged if report.safe => PlanStatus::Success,
-        SolverStatus::Converged => PlanStatus::Unsafe,
-        SolverStatus::Infeasible => PlanStatus::Infeasible,
-        SolverStatus::MaxIterations | SolverStatus::NumericalError => PlanStatus::NotConverged,
-    };
-    if plan.status != PlanStatus::Success {
-        plan.message = Some(match plan.status {
-            PlanStatus::Unsafe => format!(
-                "the solver converged but verification failed: min clearance {:.3} m at t = {:.2} s (d_min {}), end error {:.3} m, end speed {:.3} m/s",
-                report.min_clearance, report.min_clearance_time, set.d_min, report.end_position_error, report.end_speed
-            ),
-            _ => format!("solver stopped: {:?} after {} iterations, max violation {:.2e}", rep.status, rep.iterations, rep.max_violation),
-        });
-    }
-    plan.verification = Some(report);
+    plan.verification = report;
     plan.timings.total = t0.elapsed().as_secs_f64();
     plan
 }
