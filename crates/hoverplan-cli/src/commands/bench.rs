@@ -81,9 +81,9 @@ pub fn run(args: BenchArgs) -> anyhow::Result<ExitCode> {
             ratio.push(p.timings.total / s.settings.final_time);
             if p.status == PlanStatus::Success {
                 ok += 1;
-            }
-            if let Some(v) = &p.verification {
-                min_clear = min_clear.min(v.min_clearance);
+                if let Some(v) = &p.verification {
+                    min_clear = min_clear.min(v.min_clearance);
+                }
             }
             runs.push(plan_json(s, &p, *load_s));
             bar.inc(1);
@@ -125,7 +125,7 @@ pub fn run(args: BenchArgs) -> anyhow::Result<ExitCode> {
     }
     println!(
         "(ours: medians over seeds; iterations the mean, summed over fallback attempts; solver s includes all \
-         attempts; ratio = total plan time / tf; min clr = smallest verified flown clearance over all runs; \
+         attempts; ratio = total plan time / tf; min clr = smallest flown clearance of the verified runs; \
          paper: Table II)"
     );
     if let Some(out) = &args.out {

@@ -15,6 +15,34 @@ use rayon::prelude::*;
 /// candidates too (the pieces that can take over at a kink), m.
 const KINK_BAND: f64 = 0.1;
 
+/// Rows of one interval whose gradient is within this cosine of a kept row's and whose value is
+/// at most `DUPLICATE_GAP` below it add nothing to the QP's model: they are dropped from it
+/// (they are still evaluated, and come back if they become the worst).
+const DUPLICATE_COS: f64 = 0.999;
+/// See [`DUPLICATE_COS`], m.
+const DUPLICATE_GAP: f64 = 0.005;
+
+/// Drops near-duplicate rows (see [`DUPLICATE_COS`]), keeping the most violated of each group.
+fn prune_parallel(mut rows: Vec<CollisionRow>) -> Vec<CollisionRow> {
+    rows.sort_by(|a, b| b.value.total_cmp(&a.value).then(a.key.cmp(&b.key)).then(a.chord.cmp(&b.chord)));
+    let norm = |r: &CollisionRow| r.grad.iter().map(|g| g.1 * g.1).sum::<f64>().sqrt();
+    let mut kept: Vec<(CollisionRow, f64)> = Vec::with_capacity(rows.len());
+    for r in rows {
+        let nr = norm(&r);
+        let duplicate = nr > 0.0
+            && kept.iter().any(|(q, nq)| {
+                q.value - r.value <= DUPLICATE_GAP
+                    && q.grad.len() == r.grad.len()
+                    && q.grad.iter().zip(&r.grad).all(|(a, b)| a.0 == b.0)
+                    && q.grad.iter().zip(&r.grad).map(|(a, b)| a.1 * b.1).sum::<f64>() >= DUPLICATE_COS * nq * nr
+            });
+        if !duplicate {
+            kept.push((r, nr));
+        }
+    }
+    kept.into_iter().map(|(r, _)| r).collect()
+}
+
 /// c = d − dist_Lref and its gradient for one closest pair: distα when clear, −distβ in contact.
 fn piece(c: &crate::env::SegmentClearance, d_req: f64, a: Vec3, b: Vec3, ra: Vec3, rb: Vec3) -> (f64, Vec3, Vec3) {
     if c.distance > 0.0 {
@@ -239,6 +267,8 @@ impl Transcription<'_> {
             jac: Option<Jac>,
             rows: Vec<CollisionRow>,
             slack: f64,
+            l1: f64,
+            max_c: f64,
         }
         let per: Vec<Interval> = (1..=n)
             .into_par_iter()
@@ -335,9 +365,15 @@ impl Transcription<'_> {
                         rows.push(CollisionRow { value, grad, interval: i, key, chord: ka });
                     }
                 }
+                // Violation sums over every piece, before near-duplicates leave the QP.
+                let l1: f64 = rows.iter().map(|r| r.value.max(0.0)).sum();
+                let max_c = rows.iter().map(|r| r.value).fold(0.0f64, f64::max);
+                if derivs {
+                    rows = prune_parallel(rows);
+                }
                 let end = *states.last().expect("non-empty");
                 let jac = jacs.map(|j| *j.last().expect("non-empty"));
-                Interval { end, jac, rows, slack }
+                Interval { end, jac, rows, slack, l1, max_c }
             })
             .collect();
         for (k, it) in per.into_iter().enumerate() {
@@ -374,10 +410,8 @@ impl Transcription<'_> {
                     }
                 }
             }
-            for row in &it.rows {
-                ev.l1_violation += row.value.max(0.0);
-                ev.max_collision = ev.max_collision.max(row.value);
-            }
+            ev.l1_violation += it.l1;
+            ev.max_collision = ev.max_collision.max(it.max_c);
             ev.min_slack = ev.min_slack.min(it.slack);
             ev.collisions.extend(it.rows);
         }
