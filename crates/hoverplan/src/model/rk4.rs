@@ -99,6 +99,83 @@ impl Tangent {
     }
 }
 
+impl Tangent {
+    /// The transpose: (∂f/∂y)ᵀ w and (∂f/∂u)ᵀ w, accumulated into `dy` and `du`.
+    #[inline]
+    fn apply_transpose(&self, w: &State, dy: &mut State, du: &mut Control) {
+        let Tangent { st, ct, sp, cp, t, inv_m, drag, inv_att, inv_thr } = *self;
+        dy[3] += w[0] - drag * inv_m * w[3];
+        dy[4] += w[1] - drag * inv_m * w[4];
+        dy[5] += w[2] - drag * inv_m * w[5];
+        dy[6] += (t * ct * w[3] - t * cp * st * w[5]) * inv_m - w[6] * inv_att;
+        dy[7] += (t * cp * w[4] - t * sp * ct * w[5]) * inv_m - w[7] * inv_att;
+        dy[9] += (st * w[3] + sp * w[4] + cp * ct * w[5]) * inv_m - w[9] * inv_thr;
+        du[0] += w[6] * inv_att;
+        du[1] += w[7] * inv_att;
+        du[2] += w[9] * inv_thr;
+    }
+}
+
+/// The vector–Jacobian product of one interval's map: (∂y_end/∂y0)ᵀ λ and (∂y_end/∂u)ᵀ λ, by one
+/// forward sweep and one adjoint (reverse) sweep through every RK4 stage, about 13 times cheaper
+/// than the full forward sensitivities when only this product is needed (the Hessian blocks).
+pub fn rk4_adjoint(
+    p: &VehicleParams,
+    y0: &State,
+    u: &Control,
+    h: f64,
+    substeps: usize,
+    lambda: &State,
+) -> (State, Control) {
+    let k = substeps.max(1);
+    let dt = h / k as f64;
+    let mut lins: Vec<[Tangent; 4]> = Vec::with_capacity(k);
+    let mut y = *y0;
+    for _ in 0..k {
+        let k1 = derivative(p, &y, u);
+        let y2 = axpy(&y, 0.5 * dt, &k1);
+        let k2 = derivative(p, &y2, u);
+        let y3 = axpy(&y, 0.5 * dt, &k2);
+        let k3 = derivative(p, &y3, u);
+        let y4 = axpy(&y, dt, &k3);
+        let k4 = derivative(p, &y4, u);
+        lins.push([Tangent::at(p, &y), Tangent::at(p, &y2), Tangent::at(p, &y3), Tangent::at(p, &y4)]);
+        y = rk4_combine(&y, dt, [&k1, &k2, &k3, &k4]);
+    }
+    let mut w = *lambda;
+    let mut du = [0.0; NU];
+    for lin in lins.iter().rev() {
+        // y' = y + dt/6 (k1 + 2 k2 + 2 k3 + k4), with y2 = y + dt/2 k1, y3 = y + dt/2 k2,
+        // y4 = y + dt k3 and k_j = f(y_j, u).
+        let mut bar_y = w;
+        let mut bar_k1: State = std::array::from_fn(|i| dt / 6.0 * w[i]);
+        let mut bar_k2: State = std::array::from_fn(|i| dt / 3.0 * w[i]);
+        let mut bar_k3: State = std::array::from_fn(|i| dt / 3.0 * w[i]);
+        let bar_k4: State = std::array::from_fn(|i| dt / 6.0 * w[i]);
+        let mut bar_y4 = [0.0; NY];
+        lin[3].apply_transpose(&bar_k4, &mut bar_y4, &mut du);
+        for i in 0..NY {
+            bar_y[i] += bar_y4[i];
+            bar_k3[i] += dt * bar_y4[i];
+        }
+        let mut bar_y3 = [0.0; NY];
+        lin[2].apply_transpose(&bar_k3, &mut bar_y3, &mut du);
+        for i in 0..NY {
+            bar_y[i] += bar_y3[i];
+            bar_k2[i] += 0.5 * dt * bar_y3[i];
+        }
+        let mut bar_y2 = [0.0; NY];
+        lin[1].apply_transpose(&bar_k2, &mut bar_y2, &mut du);
+        for i in 0..NY {
+            bar_y[i] += bar_y2[i];
+            bar_k1[i] += 0.5 * dt * bar_y2[i];
+        }
+        lin[0].apply_transpose(&bar_k1, &mut bar_y, &mut du);
+        w = bar_y;
+    }
+    (w, du)
+}
+
 #[inline]
 fn axpy(y: &State, a: f64, k: &State) -> State {
     std::array::from_fn(|i| y[i] + a * k[i])
@@ -289,6 +366,28 @@ mod tests {
                         assert!(close(ex, fd), "trial {trial} substep {s}: dy{i}/du{j} {ex} vs {fd}");
                     }
                 }
+            }
+        }
+    }
+
+    #[test]
+    fn adjoint_matches_the_transposed_forward_sensitivities() {
+        let p = VehicleParams::default();
+        let mut rng = ChaCha8Rng::seed_from_u64(21);
+        for _ in 0..20 {
+            let y = random_state(&mut rng, &p);
+            let u = random_control(&mut rng, &p);
+            let lambda: State = std::array::from_fn(|_| rng.random_range(-1.0..1.0));
+            let r = rk4_interval(&p, &y, &u, 4.0, 80);
+            let j = r.end_jacobian();
+            let (gy, gu) = rk4_adjoint(&p, &y, &u, 4.0, 80, &lambda);
+            for c in 0..NY {
+                let want: f64 = (0..NY).map(|i| lambda[i] * j.dy[i][c]).sum();
+                assert!((gy[c] - want).abs() <= 1e-9 * want.abs().max(1.0), "y{c}: {} vs {want}", gy[c]);
+            }
+            for c in 0..NU {
+                let want: f64 = (0..NY).map(|i| lambda[i] * j.du[i][c]).sum();
+                assert!((gu[c] - want).abs() <= 1e-9 * want.abs().max(1.0), "u{c}: {} vs {want}", gu[c]);
             }
         }
     }

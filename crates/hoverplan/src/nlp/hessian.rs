@@ -4,12 +4,12 @@
 //! The Lagrangian separates over the intervals: L = J + Σ λ_iᵀ (Φ(y_{i−1}, u_i) − y_i) + …, so
 //! its Hessian is the sum of the blocks ∇²_z(λ_iᵀ Φ). Each block is the forward difference of
 //! the exact gradient Φ_zᵀ λ_i (the sensitivities are exact, so only the second derivative is
-//! differenced), symmetrized, and projected onto the positive semidefinite cone by a Jacobi
+//! differenced; each gradient is one adjoint sweep), symmetrized, and projected onto the positive semidefinite cone by a Jacobi
 //! eigendecomposition so every QP stays convex. The collision constraints' curvature is left
 //! out: they are only piecewise smooth.
 
 use super::transcription::Transcription;
-use crate::model::{rk4_interval, NU, NY};
+use crate::model::{rk4_adjoint, NU, NY};
 use rayon::prelude::*;
 
 const NZ: usize = NY + NU;
@@ -22,13 +22,13 @@ fn cols(tr: &Transcription, i: usize) -> [Option<usize>; NZ] {
     std::array::from_fn(|k| if k < NY { y.map(|c| c + k) } else { Some(u + k - NY) })
 }
 
-/// ∇_z (λᵀ Φ) at z = (y, u).
+/// ∇_z (λᵀ Φ) at z = (y, u), by the adjoint sweep.
 fn grad(tr: &Transcription, z: &[f64; NZ], lambda: &[f64]) -> [f64; NZ] {
     let y: [f64; NY] = std::array::from_fn(|k| z[k]);
     let u: [f64; NU] = std::array::from_fn(|k| z[NY + k]);
-    let r = rk4_interval(tr.params, &y, &u, tr.h, tr.substeps);
-    let j = r.end_jacobian();
-    std::array::from_fn(|c| (0..NY).map(|r| lambda[r] * if c < NY { j.dy[r][c] } else { j.du[r][c - NY] }).sum())
+    let l: [f64; NY] = std::array::from_fn(|k| lambda[k]);
+    let (gy, gu) = rk4_adjoint(tr.params, &y, &u, tr.h, tr.substeps, &l);
+    std::array::from_fn(|c| if c < NY { gy[c] } else { gu[c - NY] })
 }
 
 /// The PSD part of a symmetric matrix (negative eigenvalues set to zero), by cyclic Jacobi.
