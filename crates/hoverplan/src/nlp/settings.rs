@@ -67,7 +67,7 @@ impl Default for SolverSettings {
             collision: CollisionMode::Flown,
             initial_guess: InitialGuess::Paper,
             fallback_guess: true,
-            max_iterations: 100,
+            max_iterations: 200,
             tol_violation: 1e-6,
             tol_clearance: 1e-4,
             tol_step: 1e-8,
