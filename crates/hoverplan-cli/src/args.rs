@@ -53,15 +53,9 @@ pub struct BenchArgs {
     /// Write every run as JSON (atomically).
     #[arg(long)]
     pub out: Option<PathBuf>,
-    /// Collision constraint placement for every run.
-    #[arg(long, value_enum)]
-    pub collision: Option<CollisionArg>,
-    /// The NLP's first iterate for every run.
-    #[arg(long, value_enum)]
-    pub initial_guess: Option<GuessArg>,
-    /// Worker threads per plan (runs are sequential so timings stay comparable).
-    #[arg(long)]
-    pub threads: Option<usize>,
+    /// Solver options for every run (runs are sequential so timings stay comparable).
+    #[command(flatten)]
+    pub solver: SolverFlags,
     /// No progress bar.
     #[arg(long, short)]
     pub quiet: bool,
@@ -84,6 +78,20 @@ pub struct PlanArgs {
     /// NLP solver.
     #[arg(long, value_enum, default_value_t = SolverArg::Sqp)]
     pub solver: SolverArg,
+    /// Collision mode, initial guess, threads.
+    #[command(flatten)]
+    pub flags: SolverFlags,
+    /// Print only the status line.
+    #[arg(long, short)]
+    pub quiet: bool,
+    /// Also print the solver's iteration log.
+    #[arg(long, short)]
+    pub verbose: bool,
+}
+
+/// Options shared by `plan` and `bench`.
+#[derive(Debug, clap::Args)]
+pub struct SolverFlags {
     /// Collision constraints on the flown curve (sub-step chords) or, as in the paper, on knot chords.
     #[arg(long, value_enum)]
     pub collision: Option<CollisionArg>,
@@ -91,15 +99,9 @@ pub struct PlanArgs {
     /// minimum-jerk profile.
     #[arg(long, value_enum)]
     pub initial_guess: Option<GuessArg>,
-    /// Worker threads (default: all cores). The plan is the same for any count.
+    /// Worker threads (default: all cores). Plans are the same for any count.
     #[arg(long)]
     pub threads: Option<usize>,
-    /// Print only the status line.
-    #[arg(long, short)]
-    pub quiet: bool,
-    /// Also print the solver's iteration log.
-    #[arg(long, short)]
-    pub verbose: bool,
 }
 
 /// NLP solvers.

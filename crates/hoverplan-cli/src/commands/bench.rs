@@ -54,7 +54,7 @@ pub fn run(args: BenchArgs) -> anyhow::Result<ExitCode> {
     for name in &args.scenarios {
         let t = Instant::now();
         let mut s = Scenario::resolve(name)?;
-        super::plan::apply_overrides(&mut s, args.collision, args.initial_guess);
+        super::plan::apply_overrides(&mut s, &args.solver);
         scenarios.push((s, t.elapsed().as_secs_f64()));
     }
     let bar = ProgressBar::new((scenarios.len() * seeds.len()) as u64);
@@ -73,7 +73,7 @@ pub fn run(args: BenchArgs) -> anyhow::Result<ExitCode> {
         let mut min_clear = f64::INFINITY;
         for &seed in &seeds {
             bar.set_message(format!("{} seed {seed}", s.name));
-            let p = super::with_threads(args.threads, || plan(s, seed))?;
+            let p = super::with_threads(args.solver.threads, || plan(s, seed))?;
             prm.push(p.timings.roadmap + p.timings.query);
             // All attempts count (a fallback solve adds its iterations).
             iters.push(p.solver.attempts.iter().map(|a| a.iterations).sum::<usize>() as f64);

@@ -1,6 +1,6 @@
 //! `hoverplan plan`: the whole planner.
 
-use crate::args::{CollisionArg, GuessArg, PlanArgs, SolverArg};
+use crate::args::{CollisionArg, GuessArg, PlanArgs, SolverArg, SolverFlags};
 use hoverplan::nlp::{CollisionMode, InitialGuess};
 use hoverplan::plan::{plan, plan_json, write_csv, Plan, PlanStatus};
 use hoverplan::scenario::Scenario;
@@ -8,14 +8,14 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 /// Applies the solver flags shared by `plan` and `bench` to a scenario's settings.
-pub fn apply_overrides(s: &mut Scenario, collision: Option<CollisionArg>, guess: Option<GuessArg>) {
-    if let Some(c) = collision {
+pub fn apply_overrides(s: &mut Scenario, flags: &SolverFlags) {
+    if let Some(c) = flags.collision {
         s.settings.solver.collision = match c {
             CollisionArg::Flown => CollisionMode::Flown,
             CollisionArg::Paper => CollisionMode::Paper,
         };
     }
-    if let Some(g) = guess {
+    if let Some(g) = flags.initial_guess {
         s.settings.solver.initial_guess = match g {
             GuessArg::Paper => InitialGuess::Paper,
             GuessArg::Tracking => InitialGuess::Tracking,
@@ -32,9 +32,9 @@ pub fn run(args: PlanArgs) -> anyhow::Result<ExitCode> {
     let t = Instant::now();
     let mut s = Scenario::resolve(&args.scenario)?;
     let load_s = t.elapsed().as_secs_f64();
-    apply_overrides(&mut s, args.collision, args.initial_guess);
+    apply_overrides(&mut s, &args.flags);
     let seed = args.seed.unwrap_or(s.settings.seed);
-    let p = super::with_threads(args.threads, || plan(&s, seed))?;
+    let p = super::with_threads(args.flags.threads, || plan(&s, seed))?;
     if let Some(out) = &args.out {
         let text = serde_json::to_string_pretty(&plan_json(&s, &p, load_s))?;
         hoverplan::atomic::write_atomic(out, text.as_bytes())
