@@ -192,3 +192,56 @@ fn verify_passes_a_plan_and_catches_tampering() {
         assert!(stderr(&o).contains(want) && stderr(&o).contains(name), "{name}: {}", stderr(&o));
     }
 }
+
+#[test]
+fn plan_reports_each_bad_input_class_and_an_unreachable_goal() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    assert_eq!(hoverplan(&["scenario", "export", "simple", d.to_str().unwrap()]).status.code(), Some(0));
+    let toml = std::fs::read_to_string(d.join("simple.toml")).unwrap();
+    let write = |name: &str, text: String| {
+        let p = d.join(name);
+        std::fs::write(&p, text).unwrap();
+        p.to_str().unwrap().to_string()
+    };
+    // (file, expected stderr fragments)
+    let cases = [
+        (write("key.toml", toml.replace("seed = 0", "seed = 0\nsped = 1")), vec!["key.toml", "sped"]),
+        (
+            write("start.toml", toml.replace("start = [2.0, 2.0, 1.5]", "start = [2.0, 0.2, 1.5]")),
+            vec!["start", "closer than d_min"],
+        ),
+        (write("mesh.toml", toml.replace("mesh = \"simple.obj\"", "mesh = \"absent.ply\"")), vec!["absent.ply"]),
+        (write("nan.toml", toml.replace("final_time = 40.0", "final_time = nan")), vec!["final_time", "NaN"]),
+    ];
+    for (path, want) in cases {
+        let o = hoverplan(&["plan", &path, "-q"]);
+        assert_eq!(o.status.code(), Some(2), "{path}: {}", stdout(&o));
+        for w in want {
+            assert!(stderr(&o).contains(w), "{path}: expected {w:?} in {}", stderr(&o));
+        }
+    }
+    // A goal sealed in a closed box: no path, exit 1, and plan.json says so.
+    let mut obj = std::fs::read_to_string(d.join("simple.obj")).unwrap();
+    let base = obj.lines().filter(|l| l.starts_with("v ")).count();
+    for k in 0..8 {
+        let (x, y, z) = (
+            if k & 1 == 0 { 13.0 } else { 15.0 },
+            if k & 2 == 0 { 1.0 } else { 3.0 },
+            if k & 4 == 0 { 0.5 } else { 2.5 },
+        );
+        obj.push_str(&format!("v {x} {y} {z}\n"));
+    }
+    for f in [[0, 2, 3, 1], [4, 5, 7, 6], [0, 1, 5, 4], [2, 6, 7, 3], [0, 4, 6, 2], [1, 3, 7, 5]] {
+        let i = |k: usize| base + 1 + f[k];
+        obj.push_str(&format!("f {} {} {}\nf {} {} {}\n", i(0), i(1), i(2), i(0), i(2), i(3)));
+    }
+    std::fs::write(d.join("sealed.obj"), obj).unwrap();
+    let sealed = write("sealed.toml", toml.replace("mesh = \"simple.obj\"", "mesh = \"sealed.obj\""));
+    let out = d.join("plan.json");
+    let o = hoverplan(&["plan", &sealed, "--out", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1), "{}{}", stdout(&o), stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    assert_eq!(v["status"], "no_path");
+    assert!(v["message"].as_str().unwrap().contains("other side"), "{}", v["message"]);
+}

@@ -1,3 +1,4 @@
+#![warn(missing_docs)]
 //! hoverplan: dynamically feasible, collision-free quadrotor trajectories through triangle-mesh
 //! worlds, after Bouffard & Waslander (2009): a probabilistic roadmap finds the way, a
 //! multiple-shooting NLP turns it into flyable controls.
