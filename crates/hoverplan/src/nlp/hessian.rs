@@ -10,7 +10,6 @@
 
 use super::transcription::Transcription;
 use crate::model::{rk4_adjoint, NU, NY};
-use rayon::prelude::*;
 
 const NZ: usize = NY + NU;
 type Block = [[f64; NZ]; NZ];
@@ -92,36 +91,33 @@ fn psd_part(mut a: Block) -> Block {
 /// The dynamics' curvature blocks at x with defect multipliers `lambda` (10 per interval), as
 /// upper-triangle triplets in x's columns.
 pub(crate) fn dynamics_curvature(tr: &Transcription, x: &[f64], lambda: &[f64]) -> Vec<(usize, usize, f64)> {
-    let blocks: Vec<Block> = (1..=tr.n)
-        .into_par_iter()
-        .map(|i| {
-            let l = &lambda[10 * (i - 1)..10 * i];
-            if l.iter().all(|v| *v == 0.0) {
-                return [[0.0; NZ]; NZ];
+    let blocks: Vec<Block> = tr.map_intervals(|i| {
+        let l = &lambda[10 * (i - 1)..10 * i];
+        if l.iter().all(|v| *v == 0.0) {
+            return [[0.0; NZ]; NZ];
+        }
+        let (y, u) = (tr.state(x, i - 1), tr.control(x, i));
+        let z: [f64; NZ] = std::array::from_fn(|k| if k < NY { y[k] } else { u[k - NY] });
+        let mut h = [[0.0; NZ]; NZ];
+        let g0 = grad(tr, &z, l);
+        for k in 0..NZ {
+            let eps = 1e-6 * (1.0 + z[k].abs());
+            let mut zp = z;
+            zp[k] += eps;
+            let gp = grad(tr, &zp, l);
+            for r in 0..NZ {
+                h[r][k] = (gp[r] - g0[r]) / eps;
             }
-            let (y, u) = (tr.state(x, i - 1), tr.control(x, i));
-            let z: [f64; NZ] = std::array::from_fn(|k| if k < NY { y[k] } else { u[k - NY] });
-            let mut h = [[0.0; NZ]; NZ];
-            let g0 = grad(tr, &z, l);
-            for k in 0..NZ {
-                let eps = 1e-6 * (1.0 + z[k].abs());
-                let mut zp = z;
-                zp[k] += eps;
-                let gp = grad(tr, &zp, l);
-                for r in 0..NZ {
-                    h[r][k] = (gp[r] - g0[r]) / eps;
-                }
+        }
+        for p in 0..NZ {
+            for q in p + 1..NZ {
+                let s = 0.5 * (h[p][q] + h[q][p]);
+                h[p][q] = s;
+                h[q][p] = s;
             }
-            for p in 0..NZ {
-                for q in p + 1..NZ {
-                    let s = 0.5 * (h[p][q] + h[q][p]);
-                    h[p][q] = s;
-                    h[q][p] = s;
-                }
-            }
-            psd_part(h)
-        })
-        .collect();
+        }
+        psd_part(h)
+    });
     let mut out = Vec::new();
     for i in 1..=tr.n {
         let c = cols(tr, i);

@@ -54,6 +54,11 @@ fn piece(c: &crate::env::SegmentClearance, d_req: f64, a: Vec3, b: Vec3, ra: Vec
     }
 }
 
+/// Sub-steps per call below which the interval loop runs on one thread. Measured (solver s,
+/// medians over seeds 1..5): SIMPLE's 10 × 80 gained nothing from a second thread (0.089 s on
+/// one, 0.117 s on two), TWOSTOREY's 22 × 80 did (0.358 s → 0.268 s).
+const PARALLEL_WORK: usize = 1200;
+
 /// The cost weights W = diag(1, 1, 10).
 pub const W: [f64; 3] = [1.0, 1.0, 10.0];
 
@@ -131,6 +136,17 @@ pub struct Transcription<'a> {
 }
 
 impl Transcription<'_> {
+    /// Maps `f` over the intervals 1..=N, in parallel when there is enough work per call to pay
+    /// for it (N × sub-steps ≥ `PARALLEL_WORK`); the result is gathered in interval order either
+    /// way, so it never depends on the thread count.
+    pub(crate) fn map_intervals<T: Send>(&self, f: impl Fn(usize) -> T + Sync + Send) -> Vec<T> {
+        if self.n * self.substeps >= PARALLEL_WORK {
+            (1..=self.n).into_par_iter().map(f).collect()
+        } else {
+            (1..=self.n).map(f).collect()
+        }
+    }
+
     /// N_opt = 13 N − 10.
     pub fn dim(&self) -> usize {
         13 * self.n - 10
@@ -270,112 +286,109 @@ impl Transcription<'_> {
             l1: f64,
             max_c: f64,
         }
-        let per: Vec<Interval> = (1..=n)
-            .into_par_iter()
-            .map(|i| {
-                let (yp, u) = (self.state(x, i - 1), self.control(x, i));
-                let (states, jacs) = if derivs {
-                    let r = rk4_interval(self.params, &yp, &u, self.h, self.substeps);
-                    (r.states, Some(r.jacobians))
-                } else {
-                    (rk4_states(self.params, &yp, &u, self.h, self.substeps), None)
+        let per: Vec<Interval> = self.map_intervals(|i| {
+            let (yp, u) = (self.state(x, i - 1), self.control(x, i));
+            let (states, jacs) = if derivs {
+                let r = rk4_interval(self.params, &yp, &u, self.h, self.substeps);
+                (r.states, Some(r.jacobians))
+            } else {
+                (rk4_states(self.params, &yp, &u, self.h, self.substeps), None)
+            };
+            let mut rows = Vec::new();
+            let mut slack = f64::INFINITY;
+            let (ra, rb) = self.refs[i - 1];
+            let pos = |s: &State| Vec3::new(s[0], s[1], s[2]);
+            // The segments and, per end point, the gradient map: (column, Jacobian rows 0..3).
+            let segs: Vec<(usize, usize)> = match self.mode {
+                CollisionMode::Paper => vec![(0, 1)],
+                CollisionMode::Flown => (0..self.substeps).map(|k| (k, k + 1)).collect(),
+            };
+            let yi = self.state(x, i);
+            // Candidate pieces (key, ka, kb, value, ∂/∂a, ∂/∂b). Paper mode: one per interval,
+            // on the segment-mesh distance, as in the paper. Flown mode: one per nearby
+            // triangle, on the sub-step chord closest to it (the minimum over chords of a
+            // smooth function: constraining its argmin constrains them all at convergence,
+            // and every chord is evaluated again each iteration), counting for each chord its
+            // nearest triangle and those within KINK_BAND of it; a chord in contact keeps its
+            // own −distβ piece.
+            let mut cands: Vec<(u64, usize, usize, f64, Vec3, Vec3)> = Vec::new();
+            for (ka, kb) in segs {
+                let (a, b) = match self.mode {
+                    CollisionMode::Paper => (pos(&yp), pos(&yi)),
+                    CollisionMode::Flown => (pos(&states[ka]), pos(&states[kb])),
                 };
-                let mut rows = Vec::new();
-                let mut slack = f64::INFINITY;
-                let (ra, rb) = self.refs[i - 1];
-                let pos = |s: &State| Vec3::new(s[0], s[1], s[2]);
-                // The segments and, per end point, the gradient map: (column, Jacobian rows 0..3).
-                let segs: Vec<(usize, usize)> = match self.mode {
-                    CollisionMode::Paper => vec![(0, 1)],
-                    CollisionMode::Flown => (0..self.substeps).map(|k| (k, k + 1)).collect(),
-                };
-                let yi = self.state(x, i);
-                // Candidate pieces (key, ka, kb, value, ∂/∂a, ∂/∂b). Paper mode: one per interval,
-                // on the segment-mesh distance, as in the paper. Flown mode: one per nearby
-                // triangle, on the sub-step chord closest to it (the minimum over chords of a
-                // smooth function: constraining its argmin constrains them all at convergence,
-                // and every chord is evaluated again each iteration), counting for each chord its
-                // nearest triangle and those within KINK_BAND of it; a chord in contact keeps its
-                // own −distβ piece.
-                let mut cands: Vec<(u64, usize, usize, f64, Vec3, Vec3)> = Vec::new();
-                for (ka, kb) in segs {
-                    let (a, b) = match self.mode {
-                        CollisionMode::Paper => (pos(&yp), pos(&yi)),
-                        CollisionMode::Flown => (pos(&states[ka]), pos(&states[kb])),
-                    };
+                match self.mode {
+                    CollisionMode::Paper => {
+                        if let Some(c) = self.env.segment_clearance_within(a, b, reach) {
+                            let (v, ga, gb) = piece(&c, d_req, a, b, ra, rb);
+                            cands.push((0, ka, kb, v, ga, gb));
+                        }
+                    }
+                    CollisionMode::Flown => {
+                        let near = self.env.segment_triangles_within(a, b, reach);
+                        if near.first().is_some_and(|f| f.1.distance == 0.0) {
+                            let (ga_ref, gb_ref) = self.guide_segment((a + b) * 0.5).unwrap_or((ra, rb));
+                            let (v, ga, gb) = piece(&near[0].1, d_req, a, b, ga_ref, gb_ref);
+                            cands.push((u64::from(u32::MAX) + ka as u64, ka, kb, v, ga, gb));
+                        } else {
+                            let cut = near.first().map(|f| f.1.distance + KINK_BAND).unwrap_or(0.0);
+                            for (id, c) in near.into_iter().take_while(|(_, c)| c.distance <= cut) {
+                                let (v, ga, gb) = piece(&c, d_req, a, b, ra, rb);
+                                cands.push((u64::from(id), ka, kb, v, ga, gb));
+                            }
+                        }
+                    }
+                }
+            }
+            cands.sort_by(|x, y| x.0.cmp(&y.0).then(y.3.total_cmp(&x.3)).then(x.1.cmp(&y.1)));
+            cands.dedup_by_key(|c| c.0);
+            for (key, ka, kb, value, ga, gb) in cands {
+                {
+                    slack = slack.min(-value);
+                    if !derivs {
+                        if value > 0.0 {
+                            rows.push(CollisionRow { value, grad: Vec::new(), interval: i, key, chord: ka });
+                        }
+                        continue;
+                    }
+                    let mut grad: Vec<(usize, f64)> = Vec::with_capacity(26);
                     match self.mode {
                         CollisionMode::Paper => {
-                            if let Some(c) = self.env.segment_clearance_within(a, b, reach) {
-                                let (v, ga, gb) = piece(&c, d_req, a, b, ra, rb);
-                                cands.push((0, ka, kb, v, ga, gb));
+                            for (j, g) in [(i - 1, ga), (i, gb)] {
+                                if let Some(col) = self.y_col(j) {
+                                    grad.extend((0..3).map(|r| (col + r, g[r])));
+                                }
                             }
                         }
                         CollisionMode::Flown => {
-                            let near = self.env.segment_triangles_within(a, b, reach);
-                            if near.first().is_some_and(|f| f.1.distance == 0.0) {
-                                let (ga_ref, gb_ref) = self.guide_segment((a + b) * 0.5).unwrap_or((ra, rb));
-                                let (v, ga, gb) = piece(&near[0].1, d_req, a, b, ga_ref, gb_ref);
-                                cands.push((u64::from(u32::MAX) + ka as u64, ka, kb, v, ga, gb));
-                            } else {
-                                let cut = near.first().map(|f| f.1.distance + KINK_BAND).unwrap_or(0.0);
-                                for (id, c) in near.into_iter().take_while(|(_, c)| c.distance <= cut) {
-                                    let (v, ga, gb) = piece(&c, d_req, a, b, ra, rb);
-                                    cands.push((u64::from(id), ka, kb, v, ga, gb));
-                                }
+                            let jacs = jacs.as_ref().expect("derivatives requested");
+                            let (ja, jb) = (&jacs[ka], &jacs[kb]);
+                            let chain = |cols: usize, f: &dyn Fn(&Jac, usize, usize) -> f64| -> Vec<f64> {
+                                (0..cols)
+                                    .map(|c| (0..3).map(|r| ga[r] * f(ja, r, c) + gb[r] * f(jb, r, c)).sum())
+                                    .collect()
+                            };
+                            if let Some(col) = self.y_col(i - 1) {
+                                let dy = chain(NY, &|j, r, c| j.dy[r][c]);
+                                grad.extend(dy.into_iter().enumerate().map(|(c, v)| (col + c, v)));
                             }
+                            let du = chain(NU, &|j, r, c| j.du[r][c]);
+                            grad.extend(du.into_iter().enumerate().map(|(c, v)| (self.u_col(i) + c, v)));
                         }
                     }
+                    rows.push(CollisionRow { value, grad, interval: i, key, chord: ka });
                 }
-                cands.sort_by(|x, y| x.0.cmp(&y.0).then(y.3.total_cmp(&x.3)).then(x.1.cmp(&y.1)));
-                cands.dedup_by_key(|c| c.0);
-                for (key, ka, kb, value, ga, gb) in cands {
-                    {
-                        slack = slack.min(-value);
-                        if !derivs {
-                            if value > 0.0 {
-                                rows.push(CollisionRow { value, grad: Vec::new(), interval: i, key, chord: ka });
-                            }
-                            continue;
-                        }
-                        let mut grad: Vec<(usize, f64)> = Vec::with_capacity(26);
-                        match self.mode {
-                            CollisionMode::Paper => {
-                                for (j, g) in [(i - 1, ga), (i, gb)] {
-                                    if let Some(col) = self.y_col(j) {
-                                        grad.extend((0..3).map(|r| (col + r, g[r])));
-                                    }
-                                }
-                            }
-                            CollisionMode::Flown => {
-                                let jacs = jacs.as_ref().expect("derivatives requested");
-                                let (ja, jb) = (&jacs[ka], &jacs[kb]);
-                                let chain = |cols: usize, f: &dyn Fn(&Jac, usize, usize) -> f64| -> Vec<f64> {
-                                    (0..cols)
-                                        .map(|c| (0..3).map(|r| ga[r] * f(ja, r, c) + gb[r] * f(jb, r, c)).sum())
-                                        .collect()
-                                };
-                                if let Some(col) = self.y_col(i - 1) {
-                                    let dy = chain(NY, &|j, r, c| j.dy[r][c]);
-                                    grad.extend(dy.into_iter().enumerate().map(|(c, v)| (col + c, v)));
-                                }
-                                let du = chain(NU, &|j, r, c| j.du[r][c]);
-                                grad.extend(du.into_iter().enumerate().map(|(c, v)| (self.u_col(i) + c, v)));
-                            }
-                        }
-                        rows.push(CollisionRow { value, grad, interval: i, key, chord: ka });
-                    }
-                }
-                // Violation sums over every piece, before near-duplicates leave the QP.
-                let l1: f64 = rows.iter().map(|r| r.value.max(0.0)).sum();
-                let max_c = rows.iter().map(|r| r.value).fold(0.0f64, f64::max);
-                if derivs {
-                    rows = prune_parallel(rows);
-                }
-                let end = *states.last().expect("non-empty");
-                let jac = jacs.map(|j| *j.last().expect("non-empty"));
-                Interval { end, jac, rows, slack, l1, max_c }
-            })
-            .collect();
+            }
+            // Violation sums over every piece, before near-duplicates leave the QP.
+            let l1: f64 = rows.iter().map(|r| r.value.max(0.0)).sum();
+            let max_c = rows.iter().map(|r| r.value).fold(0.0f64, f64::max);
+            if derivs {
+                rows = prune_parallel(rows);
+            }
+            let end = *states.last().expect("non-empty");
+            let jac = jacs.map(|j| *j.last().expect("non-empty"));
+            Interval { end, jac, rows, slack, l1, max_c }
+        });
         for (k, it) in per.into_iter().enumerate() {
             let i = k + 1;
             let yi = self.state(x, i);
