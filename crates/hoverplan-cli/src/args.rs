@@ -29,6 +29,22 @@ pub enum Command {
     /// Check a plan.json independently: re-simulate its controls with 1 ms steps, exact clearance
     /// of the whole flown curve, bounds, end hover. Exit 0 safe, 1 unsafe, 2 bad input.
     Verify(VerifyArgs),
+    /// Draw a plan.json as a PNG: position, velocity, attitude and thrust against time with the
+    /// commands as steps and the bounds dashed, and top and side views over the mesh.
+    Plot(PlotArgs),
+}
+
+/// `hoverplan plot <plan.json> [--out plan.png] [--scenario <file-or-name>]`
+#[derive(Debug, clap::Args)]
+pub struct PlotArgs {
+    /// The plan file.
+    pub plan: PathBuf,
+    /// The PNG to write (atomically).
+    #[arg(long, default_value = "plan.png")]
+    pub out: PathBuf,
+    /// The scenario whose mesh to draw (default: the one named in the plan).
+    #[arg(long)]
+    pub scenario: Option<String>,
 }
 
 /// `hoverplan verify <plan.json> [--scenario <file-or-name>]`

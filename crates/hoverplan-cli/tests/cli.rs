@@ -245,3 +245,25 @@ fn plan_reports_each_bad_input_class_and_an_unreachable_goal() {
     assert_eq!(v["status"], "no_path");
     assert!(v["message"].as_str().unwrap().contains("other side"), "{}", v["message"]);
 }
+
+#[test]
+fn plot_writes_a_png_and_rejects_a_bad_plan() {
+    let dir = tempfile::tempdir().unwrap();
+    let (plan, png) = (dir.path().join("plan.json"), dir.path().join("plan.png"));
+    assert_eq!(
+        hoverplan(&["plan", "simple", "--seed", "1", "--out", plan.to_str().unwrap(), "-q"]).status.code(),
+        Some(0)
+    );
+    let o = hoverplan(&["plot", plan.to_str().unwrap(), "--out", png.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let bytes = std::fs::read(&png).unwrap();
+    assert!(bytes.starts_with(b"\x89PNG\r\n\x1a\n") && bytes.len() > 50_000, "{} bytes", bytes.len());
+    // A plan file that is not one: exit 2, and no PNG (not even a partial one) is left behind.
+    let bad = dir.path().join("bad.json");
+    std::fs::write(&bad, "{\"format\": \"hoverplan.plan/1\"}").unwrap();
+    let out2 = dir.path().join("never.png");
+    let o = hoverplan(&["plot", bad.to_str().unwrap(), "--out", out2.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(!out2.exists());
+    assert!(std::fs::read_dir(dir.path()).unwrap().all(|e| !e.unwrap().file_name().to_string_lossy().contains(".tmp")));
+}

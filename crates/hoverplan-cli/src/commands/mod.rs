@@ -2,6 +2,7 @@
 
 mod bench;
 mod plan;
+mod plot;
 mod roadmap;
 mod scenario;
 mod verify;
@@ -17,6 +18,7 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Plan(a) => plan::run(a),
         Command::Bench(a) => bench::run(a),
         Command::Verify(a) => verify::run(a),
+        Command::Plot(a) => plot::run(a),
     }
 }
 

@@ -8,31 +8,55 @@ use hoverplan::verify::{verify, PlanFile};
 use std::path::Path;
 use std::process::ExitCode;
 
-pub fn run(args: VerifyArgs) -> anyhow::Result<ExitCode> {
-    let plan = PlanFile::load(&args.plan)?;
+/// The world a plan file is checked or drawn against.
+pub struct World {
+    pub env: Environment,
+    pub vehicle: VehicleParams,
+    pub d_min: f64,
+    pub start: [f64; 3],
+    pub goal: [f64; 3],
+}
+
+/// The scenario given, else the plan's built-in, else its mesh file (with the plan's vehicle).
+pub fn world(plan: &PlanFile, scenario: Option<&str>) -> anyhow::Result<World> {
     let ps = &plan.scenario;
-    // The environment: the scenario given, else the plan's built-in, else its mesh file.
-    let (env, vehicle, d_min, start, goal) = match &args.scenario {
+    let w = match scenario {
         Some(name) => {
             let s = Scenario::resolve(name)?;
-            let v = s.settings.vehicle.clone();
-            (s.env, v, s.settings.d_min, s.settings.start, s.settings.goal)
+            World {
+                vehicle: s.settings.vehicle.clone(),
+                d_min: s.settings.d_min,
+                start: s.settings.start,
+                goal: s.settings.goal,
+                env: s.env,
+            }
         }
         None => {
-            let vehicle = plan.vehicle.clone().unwrap_or_default();
             let env = match ps.mesh.strip_prefix("builtin:") {
                 Some(name) => Scenario::resolve(name)?.env,
                 None => Environment::load(Path::new(&ps.mesh))?,
             };
-            (env, vehicle, ps.d_min, ps.start, ps.goal)
+            World {
+                env,
+                vehicle: plan.vehicle.clone().unwrap_or_default(),
+                d_min: ps.d_min,
+                start: ps.start,
+                goal: ps.goal,
+            }
         }
     };
-    check_same(ps.start, start, "start")?;
-    check_same(ps.goal, goal, "goal")?;
-    let h = ps.final_time / ps.horizon_steps as f64;
-    let y0 = hover_state(&vehicle, start, 0.0);
-    let (rep, _) = verify(&env, &vehicle, &y0, &plan.controls, h, goal, d_min);
-    print_report(&rep, &vehicle);
+    check_same(ps.start, w.start, "start")?;
+    check_same(ps.goal, w.goal, "goal")?;
+    Ok(w)
+}
+
+pub fn run(args: VerifyArgs) -> anyhow::Result<ExitCode> {
+    let plan = PlanFile::load(&args.plan)?;
+    let w = world(&plan, args.scenario.as_deref())?;
+    let h = plan.scenario.final_time / plan.scenario.horizon_steps as f64;
+    let y0 = hover_state(&w.vehicle, w.start, 0.0);
+    let (rep, _) = verify(&w.env, &w.vehicle, &y0, &plan.controls, h, w.goal, w.d_min);
+    print_report(&rep);
     Ok(if rep.safe { ExitCode::SUCCESS } else { ExitCode::from(1) })
 }
 
@@ -43,7 +67,7 @@ fn check_same(a: [f64; 3], b: [f64; 3], what: &str) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn print_report(rep: &hoverplan::verify::VerifyReport, _vehicle: &VehicleParams) {
+fn print_report(rep: &hoverplan::verify::VerifyReport) {
     println!("{}", if rep.safe { "safe" } else { "UNSAFE" });
     let ok = |b: bool| if b { "ok" } else { "FAIL" };
     println!(
