@@ -14,6 +14,23 @@ fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
+/// Appends to SIMPLE's OBJ a closed 2 m box around its goal (14, 2, 1.5).
+fn seal_simple_goal(obj: &mut String) {
+    let base = obj.lines().filter(|l| l.starts_with("v ")).count();
+    for k in 0..8 {
+        let (x, y, z) = (
+            if k & 1 == 0 { 13.0 } else { 15.0 },
+            if k & 2 == 0 { 1.0 } else { 3.0 },
+            if k & 4 == 0 { 0.5 } else { 2.5 },
+        );
+        obj.push_str(&format!("v {x} {y} {z}\n"));
+    }
+    for f in [[0, 2, 3, 1], [4, 5, 7, 6], [0, 1, 5, 4], [2, 6, 7, 3], [0, 4, 6, 2], [1, 3, 7, 5]] {
+        let i = |k: usize| base + 1 + f[k];
+        obj.push_str(&format!("f {} {} {}\nf {} {} {}\n", i(0), i(1), i(2), i(0), i(2), i(3)));
+    }
+}
+
 #[test]
 fn scenario_list_shows_the_four_builtins() {
     let o = hoverplan(&["scenario", "list"]);
@@ -82,19 +99,7 @@ fn roadmap_writes_its_json_contract_and_exit_codes() {
     assert_eq!(o.status.code(), Some(0));
     let toml = dir.path().join("simple.toml");
     let mut obj = std::fs::read_to_string(dir.path().join("simple.obj")).unwrap();
-    let base = obj.lines().filter(|l| l.starts_with("v ")).count();
-    for k in 0..8 {
-        let (x, y, z) = (
-            if k & 1 == 0 { 13.0 } else { 15.0 },
-            if k & 2 == 0 { 1.0 } else { 3.0 },
-            if k & 4 == 0 { 0.5 } else { 2.5 },
-        );
-        obj.push_str(&format!("v {x} {y} {z}\n"));
-    }
-    for f in [[0, 2, 3, 1], [4, 5, 7, 6], [0, 1, 5, 4], [2, 6, 7, 3], [0, 4, 6, 2], [1, 3, 7, 5]] {
-        let i = |k: usize| base + 1 + f[k];
-        obj.push_str(&format!("f {} {} {}\nf {} {} {}\n", i(0), i(1), i(2), i(0), i(2), i(3)));
-    }
+    seal_simple_goal(&mut obj);
     std::fs::write(dir.path().join("simple.obj"), obj).unwrap();
     let o = hoverplan(&["roadmap", toml.to_str().unwrap(), "--out", out.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(1), "{}{}", stdout(&o), stderr(&o));
@@ -223,19 +228,7 @@ fn plan_reports_each_bad_input_class_and_an_unreachable_goal() {
     }
     // A goal sealed in a closed box: no path, exit 1, and plan.json says so.
     let mut obj = std::fs::read_to_string(d.join("simple.obj")).unwrap();
-    let base = obj.lines().filter(|l| l.starts_with("v ")).count();
-    for k in 0..8 {
-        let (x, y, z) = (
-            if k & 1 == 0 { 13.0 } else { 15.0 },
-            if k & 2 == 0 { 1.0 } else { 3.0 },
-            if k & 4 == 0 { 0.5 } else { 2.5 },
-        );
-        obj.push_str(&format!("v {x} {y} {z}\n"));
-    }
-    for f in [[0, 2, 3, 1], [4, 5, 7, 6], [0, 1, 5, 4], [2, 6, 7, 3], [0, 4, 6, 2], [1, 3, 7, 5]] {
-        let i = |k: usize| base + 1 + f[k];
-        obj.push_str(&format!("f {} {} {}\nf {} {} {}\n", i(0), i(1), i(2), i(0), i(2), i(3)));
-    }
+    seal_simple_goal(&mut obj);
     std::fs::write(d.join("sealed.obj"), obj).unwrap();
     let sealed = write("sealed.toml", toml.replace("mesh = \"simple.obj\"", "mesh = \"sealed.obj\""));
     let out = d.join("plan.json");

@@ -132,15 +132,9 @@ pub fn rk4_adjoint(
     let mut lins: Vec<[Tangent; 4]> = Vec::with_capacity(k);
     let mut y = *y0;
     for _ in 0..k {
-        let k1 = derivative(p, &y, u);
-        let y2 = axpy(&y, 0.5 * dt, &k1);
-        let k2 = derivative(p, &y2, u);
-        let y3 = axpy(&y, 0.5 * dt, &k2);
-        let k3 = derivative(p, &y3, u);
-        let y4 = axpy(&y, dt, &k3);
-        let k4 = derivative(p, &y4, u);
-        lins.push([Tangent::at(p, &y), Tangent::at(p, &y2), Tangent::at(p, &y3), Tangent::at(p, &y4)]);
-        y = rk4_combine(&y, dt, [&k1, &k2, &k3, &k4]);
+        let st = Stages::of(p, &y, u, dt);
+        lins.push(st.tangents(p));
+        y = st.next(dt);
     }
     let mut w = *lambda;
     let mut du = [0.0; NU];
@@ -186,13 +180,38 @@ fn rk4_combine(y: &State, h: f64, k: [&State; 4]) -> State {
     std::array::from_fn(|i| y[i] + h / 6.0 * (k[0][i] + 2.0 * k[1][i] + 2.0 * k[2][i] + k[3][i]))
 }
 
+/// One RK4 step's stage states (y, y + h/2 k1, y + h/2 k2, y + h k3) and slopes k1..k4.
+struct Stages {
+    at: [State; 4],
+    k: [State; 4],
+}
+
+impl Stages {
+    fn of(p: &VehicleParams, y: &State, u: &Control, h: f64) -> Self {
+        let k1 = derivative(p, y, u);
+        let y2 = axpy(y, 0.5 * h, &k1);
+        let k2 = derivative(p, &y2, u);
+        let y3 = axpy(y, 0.5 * h, &k2);
+        let k3 = derivative(p, &y3, u);
+        let y4 = axpy(y, h, &k3);
+        let k4 = derivative(p, &y4, u);
+        Stages { at: [*y, y2, y3, y4], k: [k1, k2, k3, k4] }
+    }
+
+    /// The state after the step.
+    fn next(&self, h: f64) -> State {
+        rk4_combine(&self.at[0], h, [&self.k[0], &self.k[1], &self.k[2], &self.k[3]])
+    }
+
+    /// The linearization of eq. 1 at each stage state.
+    fn tangents(&self, p: &VehicleParams) -> [Tangent; 4] {
+        self.at.each_ref().map(|y| Tangent::at(p, y))
+    }
+}
+
 /// One RK4 step of length `h` without sensitivities.
 pub fn rk4_step(p: &VehicleParams, y: &State, u: &Control, h: f64) -> State {
-    let k1 = derivative(p, y, u);
-    let k2 = derivative(p, &axpy(y, 0.5 * h, &k1), u);
-    let k3 = derivative(p, &axpy(y, 0.5 * h, &k2), u);
-    let k4 = derivative(p, &axpy(y, h, &k3), u);
-    rk4_combine(y, h, [&k1, &k2, &k3, &k4])
+    Stages::of(p, y, u, h).next(h)
 }
 
 /// The sub-step states of one interval without sensitivities (for merit evaluations).
@@ -234,14 +253,8 @@ pub fn rk4_interval(p: &VehicleParams, y0: &State, u: &Control, h: f64, substeps
     for _ in 0..substeps {
         let y = *states.last().expect("non-empty");
         let jac = *jacobians.last().expect("non-empty");
-        let k1 = derivative(p, &y, u);
-        let y2 = axpy(&y, 0.5 * dt, &k1);
-        let k2 = derivative(p, &y2, u);
-        let y3 = axpy(&y, 0.5 * dt, &k2);
-        let k3 = derivative(p, &y3, u);
-        let y4 = axpy(&y, dt, &k3);
-        let k4 = derivative(p, &y4, u);
-        let lin = [Tangent::at(p, &y), Tangent::at(p, &y2), Tangent::at(p, &y3), Tangent::at(p, &y4)];
+        let st = Stages::of(p, &y, u, dt);
+        let lin = st.tangents(p);
         let mut next = Jac { dy: [[0.0; NY]; NY], du: [[0.0; NU]; NY] };
         for j in 0..NY {
             let col: State = std::array::from_fn(|i| jac.dy[i][j]);
@@ -259,7 +272,7 @@ pub fn rk4_interval(p: &VehicleParams, y0: &State, u: &Control, h: f64, substeps
                 next.du[i][j] = out[i];
             }
         }
-        states.push(rk4_combine(&y, dt, [&k1, &k2, &k3, &k4]));
+        states.push(st.next(dt));
         jacobians.push(next);
     }
     Rollout { states, jacobians }
