@@ -70,9 +70,9 @@ fn print_summary(s: &Scenario, p: &Plan, load_s: f64, args: &PlanArgs) {
     );
     let sv = &p.solver;
     println!(
-        "  solver: {} {:?}, {} iterations, J = {:.6}, max violation {:.1e}, stationarity {:.1e} (qp {:.1} ms, eval {:.1} ms, hessian {:.1} ms)",
+        "  solver: {} {}, {} iterations, J = {:.6}, max violation {:.1e}, stationarity {:.1e} (qp {:.1} ms, eval {:.1} ms, hessian {:.1} ms)",
         sv.name,
-        sv.status,
+        sv.status.map(|st| format!("{st:?}").to_lowercase()).unwrap_or_else(|| "not run".into()),
         sv.iterations,
         sv.objective,
         sv.max_violation,
