@@ -69,6 +69,10 @@ pub struct BenchArgs {
     /// Write every run as JSON (atomically).
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Also write OMPL's benchmark log format (for ompl_benchmark_statistics.py and Planner
+    /// Arena): one experiment, one "planner" per scenario (atomically).
+    #[arg(long)]
+    pub ompl_log: Option<PathBuf>,
     /// Solver options for every run (runs are sequential so timings stay comparable).
     #[command(flatten)]
     pub solver: SolverFlags,

@@ -260,3 +260,119 @@ fn plot_writes_a_png_and_rejects_a_bad_plan() {
     assert!(!out2.exists());
     assert!(std::fs::read_dir(dir.path()).unwrap().all(|e| !e.unwrap().file_name().to_string_lossy().contains(".tmp")));
 }
+
+/// Checks a log against the EBNF of OMPL's benchmark log format ("The benchmark logfile format"
+/// in OMPL's benchmarking documentation); returns the planners and their run counts.
+fn parse_ompl_log(text: &str) -> Result<Vec<(String, usize)>, String> {
+    let mut lines = text.lines().peekable();
+    let mut next = |what: &str| lines.next().ok_or_else(|| format!("missing {what}"));
+    let int_prefix = |line: &str, suffix: &str| -> Result<usize, String> {
+        line.strip_suffix(suffix).and_then(|n| n.parse().ok()).ok_or_else(|| format!("{line:?} is not `<int>{suffix}`"))
+    };
+    let float_prefix = |line: &str, suffix: &str| -> Result<f64, String> {
+        line.strip_suffix(suffix)
+            .and_then(|n| n.parse().ok())
+            .ok_or_else(|| format!("{line:?} is not `<float>{suffix}`"))
+    };
+    let mut line = next("version or experiment")?;
+    if line.contains(" version ") {
+        line = next("experiment")?;
+    }
+    if !line.starts_with("Experiment ") {
+        return Err(format!("{line:?} is not `Experiment <name>`"));
+    }
+    let host = next("hostname")?;
+    if !host.starts_with("Running on ") || host["Running on ".len()..].contains(char::is_whitespace) {
+        return Err(format!("bad hostname line {host:?}"));
+    }
+    let date = next("date")?;
+    if !date.starts_with("Starting at ") || date["Starting at ".len()..].contains(char::is_whitespace) {
+        return Err(format!("bad date line {date:?}"));
+    }
+    if next("setup")? != "<<<|" {
+        return Err("setup must open with <<<|".into());
+    }
+    while next("setup body")? != "|>>>" {}
+    let mut line = next("seed")?;
+    if line == "<<<|" {
+        while next("cpuinfo body")? != "|>>>" {}
+        line = next("seed")?;
+    }
+    int_prefix(line, " is the random seed")?;
+    float_prefix(next("time limit")?, " seconds per run")?;
+    float_prefix(next("memory limit")?, " MB per run")?;
+    let mut line = next("run count or total time")?;
+    if line.ends_with(" runs per planner") {
+        int_prefix(line, " runs per planner")?;
+        line = next("total time")?;
+    }
+    float_prefix(line, " seconds spent to collect the data")?;
+    let planners = int_prefix(next("planner count")?, " planners")?;
+    let mut out = Vec::new();
+    for _ in 0..planners {
+        let name = next("planner name")?.to_string();
+        for _ in 0..int_prefix(next("common properties")?, " common properties")? {
+            if !next("planner property")?.contains(" = ") {
+                return Err("a planner property is `name = value`".into());
+            }
+        }
+        let k = int_prefix(next("run property count")?, " properties for each run")?;
+        for _ in 0..k {
+            let p = next("run property")?;
+            let ty = p.rsplit(' ').next().unwrap_or("");
+            if !["BOOLEAN", "INTEGER", "REAL"].contains(&ty) || !p.contains(' ') {
+                return Err(format!("{p:?} is not `<name> BOOLEAN|INTEGER|REAL`"));
+            }
+        }
+        let runs = int_prefix(next("run count")?, " runs")?;
+        for _ in 0..runs {
+            let m = next("run measurement")?;
+            let fields: Vec<&str> = m.split("; ").collect();
+            // k fields each followed by "; ": the split leaves one empty tail.
+            if fields.len() != k + 1 || !fields[k].is_empty() {
+                return Err(format!("{m:?} does not hold {k} `data; ` fields"));
+            }
+            for f in &fields[..k] {
+                if !(f.is_empty() || *f == "inf" || *f == "nan" || f.parse::<f64>().is_ok()) {
+                    return Err(format!("{f:?} is not a number, inf, nan or empty"));
+                }
+            }
+        }
+        if next("planner end")? != "." {
+            return Err("a planner's data ends with `.`".into());
+        }
+        out.push((name, runs));
+    }
+    if lines.next().is_some() {
+        return Err("text after the last planner".into());
+    }
+    Ok(out)
+}
+
+#[test]
+fn bench_writes_an_ompl_log_that_follows_the_grammar() {
+    let dir = tempfile::tempdir().unwrap();
+    let log = dir.path().join("bench.log");
+    let json = dir.path().join("bench.json");
+    let o = hoverplan(&[
+        "bench",
+        "--scenarios",
+        "simple",
+        "--seeds",
+        "1..2",
+        "--ompl-log",
+        log.to_str().unwrap(),
+        "--out",
+        json.to_str().unwrap(),
+        "-q",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(stdout(&o).contains("simple") && stdout(&o).contains("2/2"), "{}", stdout(&o));
+    let text = std::fs::read_to_string(&log).unwrap();
+    assert_eq!(parse_ompl_log(&text), Ok(vec![("hoverplan_sqp_simple".to_string(), 2)]), "{text}");
+    // The checker is not a rubber stamp.
+    assert!(parse_ompl_log(&text.replace("solver iterations INTEGER", "solver iterations INT")).is_err());
+    assert!(parse_ompl_log(&text.replacen("; \n", ";\n", 1)).is_err());
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(v["runs"].as_array().unwrap().len(), 2);
+}

@@ -64,6 +64,8 @@ pub fn run(args: BenchArgs) -> anyhow::Result<ExitCode> {
     bar.set_style(ProgressStyle::with_template("{bar:40} {pos}/{len} {msg}").expect("valid template"));
     let mut runs = Vec::new();
     let mut rows = Vec::new();
+    let mut ompl: Vec<(String, Vec<super::ompl_log::OmplRun>)> = Vec::new();
+    let t_all = Instant::now();
     for (s, load_s) in &scenarios {
         let mut prm = Vec::new();
         let mut iters = Vec::new();
@@ -71,6 +73,7 @@ pub fn run(args: BenchArgs) -> anyhow::Result<ExitCode> {
         let mut ratio = Vec::new();
         let mut ok = 0;
         let mut min_clear = f64::INFINITY;
+        let mut ompl_runs = Vec::new();
         for &seed in &seeds {
             bar.set_message(format!("{} seed {seed}", s.name));
             let p = super::with_threads(args.solver.threads, || plan(s, seed))?;
@@ -85,9 +88,32 @@ pub fn run(args: BenchArgs) -> anyhow::Result<ExitCode> {
                     min_clear = min_clear.min(v.min_clearance);
                 }
             }
+            if args.ompl_log.is_some() {
+                // The flown path's length, from the same 1 ms re-simulation the verifier uses.
+                let h = s.settings.final_time / s.settings.horizon_steps as f64;
+                let length = p.states.first().map_or(f64::NAN, |y0| {
+                    let dense = hoverplan::verify::dense_rollout(&s.settings.vehicle, y0, &p.controls, h);
+                    dense
+                        .windows(2)
+                        .map(|w| {
+                            ((w[1][0] - w[0][0]).powi(2) + (w[1][1] - w[0][1]).powi(2) + (w[1][2] - w[0][2]).powi(2))
+                                .sqrt()
+                        })
+                        .sum()
+                });
+                ompl_runs.push(super::ompl_log::OmplRun {
+                    time: p.timings.total,
+                    memory_mb: super::ompl_log::peak_rss_mb(),
+                    solved: p.status == PlanStatus::Success,
+                    length,
+                    clearance: p.verification.as_ref().map_or(f64::NAN, |v| v.min_clearance),
+                    iterations: p.solver.attempts.iter().map(|a| a.iterations).sum(),
+                });
+            }
             runs.push(plan_json(s, &p, *load_s));
             bar.inc(1);
         }
+        ompl.push((format!("hoverplan_sqp_{}", s.name), ompl_runs));
         rows.push((
             s.name.clone(),
             median(prm),
@@ -128,6 +154,26 @@ pub fn run(args: BenchArgs) -> anyhow::Result<ExitCode> {
          attempts; ratio = total plan time / tf; min clr = smallest flown clearance of the verified runs; \
          paper: Table II)"
     );
+    if let Some(path) = &args.ompl_log {
+        let setup: Vec<String> = scenarios
+            .iter()
+            .map(|(s, _)| {
+                format!(
+                    "scenario {}: {} triangles, d_min {} m, N {}, tf {} s, collision {:?}, initial guess {:?}",
+                    s.name,
+                    s.env.stats().triangles,
+                    s.settings.d_min,
+                    s.settings.horizon_steps,
+                    s.settings.final_time,
+                    s.settings.solver.collision,
+                    s.settings.solver.initial_guess
+                )
+            })
+            .collect();
+        let total = t_all.elapsed().as_secs_f64();
+        hoverplan::atomic::write_atomic_with(path, |w| super::ompl_log::write(w, seeds[0], total, &setup, &ompl))
+            .map_err(|e| anyhow::anyhow!("cannot write {}: {e}", path.display()))?;
+    }
     if let Some(out) = &args.out {
         let doc = json!({ "format": "hoverplan.bench/1", "seeds": seeds, "runs": runs });
         hoverplan::atomic::write_atomic(out, serde_json::to_string_pretty(&doc)?.as_bytes())

@@ -1,6 +1,7 @@
 //! One module per command.
 
 mod bench;
+mod ompl_log;
 mod plan;
 mod plot;
 mod roadmap;
