@@ -202,3 +202,47 @@ fn seeds_one_to_ten_on_every_builtin() {
         assert_eq!(ok, 10, "{name}");
     }
 }
+
+/// FNV-1a over the plan's status, iteration counts and controls rounded to 1e-6 (so the digest
+/// names the plan, not the last bits of its floats).
+fn digest(p: &hoverplan::plan::Plan) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    let mut eat = |bytes: &[u8]| {
+        for b in bytes {
+            h ^= u64::from(*b);
+            h = h.wrapping_mul(0x0100_0000_01b3);
+        }
+    };
+    eat(format!("{:?}", p.status).as_bytes());
+    for a in &p.solver.attempts {
+        eat(&(a.iterations as u64).to_le_bytes());
+    }
+    for u in &p.controls {
+        for v in u {
+            eat(&((v * 1e6).round() as i64).to_le_bytes());
+        }
+    }
+    h
+}
+
+/// A change to any of these is a change to the planner's output: make it deliberately and update
+/// the digests (print them with `-- --nocapture`).
+#[test]
+fn seed_one_plans_match_their_committed_digests() {
+    let expected: [(&str, u64); 4] = [
+        ("simple", 0xe525e94a2d06a2d5),
+        ("maze", 0x4cfd4827865b1c70),
+        ("twostorey", 0xa2d2b5208c55ddb4),
+        ("cave", 0x80aae17819dcff98),
+    ];
+    let mut got = Vec::new();
+    for (name, want) in expected {
+        let p = plan(&Scenario::resolve(name).unwrap(), 1);
+        let d = digest(&p);
+        eprintln!("(\"{name}\", 0x{d:016x}),");
+        got.push((name, d, want));
+    }
+    for (name, d, want) in got {
+        assert_eq!(d, want, "{name}: plan digest changed");
+    }
+}
