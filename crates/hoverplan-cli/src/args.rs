@@ -101,6 +101,10 @@ pub struct PlanArgs {
     /// Collision mode, initial guess, threads.
     #[command(flatten)]
     pub flags: SolverFlags,
+    /// `effort`: the paper's J at the scenario's tf. `min-time`: the smallest tf (within 2 %)
+    /// with a verified plan, found by bisection; plan.json's final_time is that tf.
+    #[arg(long, value_enum, default_value_t = ObjectiveArg::Effort)]
+    pub objective: ObjectiveArg,
     /// Print only the status line.
     #[arg(long, short)]
     pub quiet: bool,
@@ -122,6 +126,15 @@ pub struct SolverFlags {
     /// Worker threads (default: all cores). Plans are the same for any count.
     #[arg(long)]
     pub threads: Option<usize>,
+}
+
+/// What `plan` optimizes.
+#[derive(Debug, Clone, Copy, ValueEnum, PartialEq, Eq)]
+pub enum ObjectiveArg {
+    /// Control effort J at the scenario's tf (the paper's problem).
+    Effort,
+    /// The smallest tf with a verified plan.
+    MinTime,
 }
 
 /// NLP solvers.

@@ -1,8 +1,8 @@
 //! `hoverplan plan`: the whole planner.
 
-use crate::args::{CollisionArg, GuessArg, PlanArgs, SolverArg, SolverFlags};
+use crate::args::{CollisionArg, GuessArg, ObjectiveArg, PlanArgs, SolverArg, SolverFlags};
 use hoverplan::nlp::{CollisionMode, InitialGuess};
-use hoverplan::plan::{plan, plan_json, write_csv, Plan, PlanStatus};
+use hoverplan::plan::{min_time, plan, plan_json, write_csv, Plan, PlanStatus};
 use hoverplan::scenario::Scenario;
 use std::process::ExitCode;
 use std::time::Instant;
@@ -34,9 +34,24 @@ pub fn run(args: PlanArgs) -> anyhow::Result<ExitCode> {
     let load_s = t.elapsed().as_secs_f64();
     apply_overrides(&mut s, &args.flags);
     let seed = args.seed.unwrap_or(s.settings.seed);
-    let p = super::with_threads(args.flags.threads, || plan(&s, seed))?;
+    let tf0 = s.settings.final_time;
+    let (p, s, probes) = match args.objective {
+        ObjectiveArg::Effort => (super::with_threads(args.flags.threads, || plan(&s, seed))?, s, None),
+        ObjectiveArg::MinTime => {
+            let (p, s2, probes) = super::with_threads(args.flags.threads, || min_time(&s, seed, 0.02))?;
+            (p, s2, Some(probes))
+        }
+    };
+    if let Some(probes) = &probes {
+        let tried: Vec<String> = probes.iter().map(|q| format!("{:.2} s {:?}", q.final_time, q.status)).collect();
+        println!("min-time: tf = {} s (scenario's {}); probes: {}", s.settings.final_time, tf0, tried.join(", "));
+    }
     if let Some(out) = &args.out {
-        let text = serde_json::to_string_pretty(&plan_json(&s, &p, load_s))?;
+        let mut doc = plan_json(&s, &p, load_s);
+        if let Some(probes) = &probes {
+            doc["min_time"] = serde_json::json!({ "probes": probes });
+        }
+        let text = serde_json::to_string_pretty(&doc)?;
         hoverplan::atomic::write_atomic(out, text.as_bytes())
             .map_err(|e| anyhow::anyhow!("cannot write {}: {e}", out.display()))?;
     }

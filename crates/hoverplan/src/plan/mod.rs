@@ -3,9 +3,11 @@
 
 mod export;
 mod guess;
+mod min_time;
 
 pub use export::{plan_json, write_csv};
 pub use guess::{arc_length_guess, tracking_guess};
+pub use min_time::{min_time, Probe};
 
 use crate::env::Vec3;
 use crate::model::{hover_state, Control, State};

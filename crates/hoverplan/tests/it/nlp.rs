@@ -246,3 +246,19 @@ fn seed_one_plans_match_their_committed_digests() {
         assert_eq!(d, want, "{name}: plan digest changed");
     }
 }
+
+#[test]
+fn min_time_finds_a_shorter_verified_flight() {
+    let s = Scenario::resolve("simple").unwrap();
+    let (p, found, probes) = hoverplan::plan::min_time(&s, 1, 0.1);
+    assert_eq!(p.status, PlanStatus::Success);
+    assert!(found.settings.final_time < s.settings.final_time, "{}", found.settings.final_time);
+    assert_eq!(*p.times.last().unwrap(), found.settings.final_time);
+    // The returned plan is the fastest probe that verified, and a faster one failed.
+    let fastest_ok =
+        probes.iter().filter(|q| q.status == PlanStatus::Success).map(|q| q.final_time).fold(f64::INFINITY, f64::min);
+    assert_eq!(fastest_ok, found.settings.final_time);
+    assert!(probes.iter().any(|q| q.status != PlanStatus::Success && q.final_time < found.settings.final_time));
+    let v = p.verification.unwrap();
+    assert!(v.safe && v.min_clearance >= s.settings.d_min);
+}
