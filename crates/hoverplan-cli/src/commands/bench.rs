@@ -89,23 +89,11 @@ pub fn run(args: BenchArgs) -> anyhow::Result<ExitCode> {
                 }
             }
             if args.ompl_log.is_some() {
-                // The flown path's length, from the same 1 ms re-simulation the verifier uses.
-                let h = s.settings.final_time / s.settings.horizon_steps as f64;
-                let length = p.states.first().map_or(f64::NAN, |y0| {
-                    let dense = hoverplan::verify::dense_rollout(&s.settings.vehicle, y0, &p.controls, h);
-                    dense
-                        .windows(2)
-                        .map(|w| {
-                            ((w[1][0] - w[0][0]).powi(2) + (w[1][1] - w[0][1]).powi(2) + (w[1][2] - w[0][2]).powi(2))
-                                .sqrt()
-                        })
-                        .sum()
-                });
                 ompl_runs.push(super::ompl_log::OmplRun {
                     time: p.timings.total,
                     memory_mb: super::ompl_log::peak_rss_mb(),
                     solved: p.status == PlanStatus::Success,
-                    length,
+                    length: p.verification.as_ref().map_or(f64::NAN, |v| v.flown_length),
                     clearance: p.verification.as_ref().map_or(f64::NAN, |v| v.min_clearance),
                     iterations: p.solver.attempts.iter().map(|a| a.iterations).sum(),
                 });

@@ -1,8 +1,8 @@
 //! plan.json (format "hoverplan.plan/1", a public contract) and the 10 ms trajectory CSV.
 
 use super::Plan;
-use crate::model::rk4_step;
 use crate::scenario::Scenario;
+use crate::verify::dense_rollout;
 use serde_json::{json, Value};
 use std::io::Write;
 
@@ -76,33 +76,23 @@ pub fn plan_json(scenario: &Scenario, plan: &Plan, load_s: f64) -> Value {
 }
 
 /// Writes t, the 10 states and the 3 controls every 10 ms (re-simulated from the start hover
-/// with 1 ms RK4 steps, like the verifier).
+/// with the verifier's 1 ms RK4 rollout); the last row is the end of the flight.
 pub fn write_csv(scenario: &Scenario, plan: &Plan, w: &mut dyn Write) -> std::io::Result<()> {
     writeln!(w, "t,x,y,z,vx,vy,vz,theta,phi,psi,T,u_theta,u_phi,u_T")?;
     let Some(first) = plan.states.first() else { return Ok(()) };
     let n = plan.controls.len();
     let h = scenario.settings.final_time / n.max(1) as f64;
-    let steps = (h / 1e-3).round().max(1.0) as usize;
+    let states = dense_rollout(&scenario.settings.vehicle, first, &plan.controls, h);
+    let steps = (states.len() - 1) / n.max(1);
     let dt = h / steps as f64;
-    let mut y = *first;
-    let p = &scenario.settings.vehicle;
-    for (i, u) in plan.controls.iter().enumerate() {
-        for k in 0..steps {
-            if k % 10 == 0 {
-                let t = (i * steps + k) as f64 * dt;
-                write!(w, "{t:.3}")?;
-                for v in y.iter().chain(u.iter()) {
-                    write!(w, ",{v}")?;
-                }
-                writeln!(w)?;
-            }
-            y = rk4_step(p, &y, u, dt);
+    let last = states.len() - 1;
+    for j in (0..=last).step_by(10).chain((last % 10 != 0).then_some(last)) {
+        let u = &plan.controls[(j / steps).min(n - 1)];
+        write!(w, "{:.3}", j as f64 * dt)?;
+        for v in states[j].iter().chain(u.iter()) {
+            write!(w, ",{v}")?;
         }
+        writeln!(w)?;
     }
-    let u = plan.controls.last().expect("non-empty");
-    write!(w, "{:.3}", n as f64 * h)?;
-    for v in y.iter().chain(u.iter()) {
-        write!(w, ",{v}")?;
-    }
-    writeln!(w)
+    Ok(())
 }

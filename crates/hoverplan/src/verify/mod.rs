@@ -31,6 +31,8 @@ pub struct VerifyReport {
     pub worst_bound_violation: f64,
     /// Which bound, e.g. "theta at t = 3.200 s".
     pub worst_bound: Option<String>,
+    /// Length of the flown path, m.
+    pub flown_length: f64,
     /// Distance of the end position from the goal, m.
     pub end_position_error: f64,
     /// End speed, m/s.
@@ -152,6 +154,7 @@ pub fn verify(
         min_clearance,
         min_clearance_time: k as f64 * dt,
         min_clearance_at: pts[k].to_array(),
+        flown_length: pts.windows(2).map(|w| (w[1] - w[0]).length()).sum(),
         worst_bound_violation: worst.0,
         worst_bound: worst.1,
         end_position_error,
