@@ -32,6 +32,22 @@ pub enum Command {
     /// Draw a plan.json as a PNG: position, velocity, attitude and thrust against time with the
     /// commands as steps and the bounds dashed, and top and side views over the mesh.
     Plot(PlotArgs),
+    /// Write a plan.json as one self-contained HTML page (no network needed): the mesh, roadmap,
+    /// pre-path, refined path and flown trajectory coloured by speed, with a time slider.
+    View(ViewArgs),
+}
+
+/// `hoverplan view <plan.json> [--out view.html] [--scenario <file-or-name>]`
+#[derive(Debug, clap::Args)]
+pub struct ViewArgs {
+    /// The plan file.
+    pub plan: PathBuf,
+    /// The HTML file to write (atomically).
+    #[arg(long, default_value = "view.html")]
+    pub out: PathBuf,
+    /// The scenario whose mesh to draw (default: the one named in the plan).
+    #[arg(long)]
+    pub scenario: Option<String>,
 }
 
 /// `hoverplan plot <plan.json> [--out plan.png] [--scenario <file-or-name>]`

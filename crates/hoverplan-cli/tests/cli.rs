@@ -376,3 +376,28 @@ fn bench_writes_an_ompl_log_that_follows_the_grammar() {
     let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     assert_eq!(v["runs"].as_array().unwrap().len(), 2);
 }
+
+#[test]
+fn view_writes_one_page_and_rejects_a_bad_plan() {
+    let dir = tempfile::tempdir().unwrap();
+    let (plan, page) = (dir.path().join("plan.json"), dir.path().join("view.html"));
+    assert_eq!(
+        hoverplan(&["plan", "simple", "--seed", "1", "--out", plan.to_str().unwrap(), "-q"]).status.code(),
+        Some(0)
+    );
+    let o = hoverplan(&["view", plan.to_str().unwrap(), "--out", page.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let html = std::fs::read_to_string(&page).unwrap();
+    assert!(html.contains("<script type=\"importmap\">") && html.contains("\"unchecked_edges\":["));
+    // A roadmap edge naming a node that does not exist: exit 2 naming the key, no page written.
+    let mut doc: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&plan).unwrap()).unwrap();
+    let n = doc["roadmap"]["nodes"].as_array().unwrap().len();
+    doc["roadmap"]["edges"][0] = serde_json::json!([0, n]);
+    let bad = dir.path().join("bad.json");
+    std::fs::write(&bad, doc.to_string()).unwrap();
+    let never = dir.path().join("never.html");
+    let o = hoverplan(&["view", bad.to_str().unwrap(), "--out", never.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("roadmap.edges"), "{}", stderr(&o));
+    assert!(!never.exists());
+}

@@ -7,6 +7,7 @@ mod plot;
 mod roadmap;
 mod scenario;
 mod verify;
+mod view;
 
 use crate::args::{Cli, Command};
 use std::process::ExitCode;
@@ -20,6 +21,7 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Bench(a) => bench::run(a),
         Command::Verify(a) => verify::run(a),
         Command::Plot(a) => plot::run(a),
+        Command::View(a) => view::run(a),
     }
 }
 

@@ -2,7 +2,8 @@
 
 use crate::args::RoadmapArgs;
 use hoverplan::env::Vec3;
-use hoverplan::roadmap::{find_path, EdgeChecking, EdgeStatus};
+use hoverplan::plan::RoadmapSketch;
+use hoverplan::roadmap::{find_path, EdgeChecking};
 use hoverplan::scenario::Scenario;
 use serde_json::json;
 use std::process::ExitCode;
@@ -18,16 +19,14 @@ pub fn run(args: RoadmapArgs) -> anyhow::Result<ExitCode> {
     }
     let seed = args.seed.unwrap_or(s.settings.seed);
     let (map, result) = super::with_threads(args.threads, || find_path(&s, seed))?;
-    let edges_with = |st: EdgeStatus| -> Vec<[u32; 2]> {
-        map.edges().iter().filter(|e| e.status() == st).map(|e| [e.a.0, e.b.0]).collect()
-    };
+    let sketch = RoadmapSketch::of(&map);
     let mut doc = json!({
         "format": "hoverplan.roadmap/1",
         "scenario": s.name,
         "seed": seed,
-        "nodes": points(map.nodes()),
-        "edges": edges_with(EdgeStatus::Free),
-        "unchecked_edges": edges_with(EdgeStatus::Unchecked),
+        "nodes": sketch.nodes,
+        "edges": sketch.edges,
+        "unchecked_edges": sketch.unchecked_edges,
         "node_count": map.nodes().len(),
     });
     let code = match &result {

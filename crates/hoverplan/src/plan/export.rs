@@ -67,6 +67,7 @@ pub fn plan_json(scenario: &Scenario, plan: &Plan, load_s: f64) -> Value {
         "states": plan.states,
         "prepath": pts(&plan.prepath),
         "refined_path": pts(&plan.refined),
+        "roadmap": plan.roadmap,
         "min_clearance": {
             "knot_chords": num(plan.min_clearance_knot_chords),
             "flown": v.map(|v| num(v.min_clearance)).unwrap_or(Value::Null),

@@ -13,7 +13,7 @@ use crate::env::Vec3;
 use crate::model::{hover_state, Control, State};
 use crate::nlp::qp::ClarabelQp;
 use crate::nlp::{self, InitialGuess, SolverStatus, Transcription};
-use crate::roadmap::{find_path, RoadmapError};
+use crate::roadmap::{find_path, EdgeStatus, Roadmap, RoadmapError};
 use crate::scenario::Scenario;
 use crate::verify::{self, VerifyReport};
 use serde::Serialize;
@@ -112,6 +112,8 @@ pub struct Plan {
     pub prepath: Vec<Vec3>,
     /// Refined path.
     pub refined: Vec<Vec3>,
+    /// The roadmap the pre-path was found on (for viewing).
+    pub roadmap: RoadmapSketch,
     /// Seconds per stage.
     pub timings: Timings,
     /// Solver summary.
@@ -122,6 +124,29 @@ pub struct Plan {
     pub verification: Option<VerifyReport>,
     /// A message for statuses other than success.
     pub message: Option<String>,
+}
+
+/// The roadmap's nodes and edges as plan.json carries them: enough to draw it, not to query it.
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct RoadmapSketch {
+    /// Node positions (start and goal included once joined).
+    pub nodes: Vec<[f64; 3]>,
+    /// Edges checked collision-free, as node index pairs.
+    pub edges: Vec<[u32; 2]>,
+    /// Edges a lazy roadmap never needed to check.
+    pub unchecked_edges: Vec<[u32; 2]>,
+}
+
+impl RoadmapSketch {
+    /// The drawable part of `map`.
+    pub fn of(map: &Roadmap) -> Self {
+        let with = |st: EdgeStatus| map.edges().iter().filter(|e| e.status() == st).map(|e| [e.a.0, e.b.0]).collect();
+        RoadmapSketch {
+            nodes: map.nodes().iter().map(|v| v.to_array()).collect(),
+            edges: with(EdgeStatus::Free),
+            unchecked_edges: with(EdgeStatus::Unchecked),
+        }
+    }
 }
 
 /// The scenario's NLP around a refined path, and its initial guess (per
@@ -189,6 +214,7 @@ pub fn plan(scenario: &Scenario, seed: u64) -> Plan {
         states: Vec::new(),
         prepath: Vec::new(),
         refined: Vec::new(),
+        roadmap: RoadmapSketch::default(),
         timings: Timings::default(),
         solver: SolverSummary {
             name: "sqp".into(),
@@ -208,7 +234,9 @@ pub fn plan(scenario: &Scenario, seed: u64) -> Plan {
         verification: None,
         message: None,
     };
-    let (_, path) = find_path(scenario, seed);
+    let (map, path) = find_path(scenario, seed);
+    plan.roadmap = RoadmapSketch::of(&map);
+    drop(map);
     let path = match path {
         Ok(r) => r,
         Err(e @ RoadmapError::NoPath { .. }) => {

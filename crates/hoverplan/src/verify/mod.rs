@@ -5,7 +5,7 @@
 
 mod plan_file;
 
-pub use plan_file::{PlanFile, PlanFileError, PlanScenario};
+pub use plan_file::{PlanFile, PlanFileError, PlanRoadmap, PlanScenario};
 
 use crate::env::{Environment, Vec3};
 use crate::model::{rk4_step, Control, State, VehicleParams};

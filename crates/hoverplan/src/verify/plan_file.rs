@@ -70,6 +70,27 @@ pub struct PlanFile {
     /// Vehicle parameters used for planning (absent in files from older versions).
     #[serde(default)]
     pub vehicle: Option<VehicleParams>,
+    /// The roadmap's pre-path (drawn by `view`; empty if absent).
+    #[serde(default)]
+    pub prepath: Vec<[f64; 3]>,
+    /// The refined path (drawn by `view`; empty if absent).
+    #[serde(default)]
+    pub refined_path: Vec<[f64; 3]>,
+    /// The roadmap (drawn by `view`; absent in files from older versions).
+    #[serde(default)]
+    pub roadmap: Option<PlanRoadmap>,
+}
+
+/// The roadmap block of plan.json.
+#[derive(Debug, Clone, Default, Deserialize)]
+pub struct PlanRoadmap {
+    /// Node positions.
+    pub nodes: Vec<[f64; 3]>,
+    /// Edges checked free, as node index pairs.
+    pub edges: Vec<[u32; 2]>,
+    /// Edges never checked.
+    #[serde(default)]
+    pub unchecked_edges: Vec<[u32; 2]>,
 }
 
 impl PlanFile {
@@ -111,6 +132,22 @@ impl PlanFile {
         }
         if !s.start.iter().chain(&s.goal).all(|v| v.is_finite()) {
             return Err(bad("scenario.start/goal", "must be finite".into()));
+        }
+        for (key, pts) in [("prepath", &f.prepath), ("refined_path", &f.refined_path)] {
+            if let Some(i) = pts.iter().position(|p| !p.iter().all(|v| v.is_finite())) {
+                return Err(bad(key, format!("point {i} is not finite")));
+            }
+        }
+        if let Some(r) = &f.roadmap {
+            if let Some(i) = r.nodes.iter().position(|p| !p.iter().all(|v| v.is_finite())) {
+                return Err(bad("roadmap.nodes", format!("node {i} is not finite")));
+            }
+            let n = r.nodes.len() as u32;
+            for (key, edges) in [("roadmap.edges", &r.edges), ("roadmap.unchecked_edges", &r.unchecked_edges)] {
+                if let Some(e) = edges.iter().find(|e| e[0] >= n || e[1] >= n) {
+                    return Err(bad(key, format!("edge {e:?} names a node beyond the {n} nodes")));
+                }
+            }
         }
         if let Some(v) = &f.vehicle {
             v.validate().map_err(|e| bad("vehicle", e.to_string()))?;

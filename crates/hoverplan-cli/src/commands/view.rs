@@ -1,0 +1,90 @@
+//! `hoverplan view`: one self-contained HTML page showing a plan in 3D. three.js (vendored from
+//! the npm package `three`, r170, MIT, see assets/three/) and the plan's data are embedded, so the
+//! page opens without a network.
+
+use crate::args::ViewArgs;
+use base64::Engine;
+use hoverplan::model::hover_state;
+use hoverplan::verify::{verify, PlanFile};
+use serde_json::json;
+use std::process::ExitCode;
+
+static TEMPLATE: &str = include_str!("../../../../assets/view/view.html");
+static SCRIPT: &str = include_str!("../../../../assets/view/view.js");
+static THREE: &str = include_str!("../../../../assets/three/three.module.min.js");
+static ORBIT: &str = include_str!("../../../../assets/three/OrbitControls.js");
+
+/// Every 10th millisecond of the 1 ms rollout is drawn (and scrubbed by the slider).
+const SAMPLE_EVERY: usize = 10;
+
+pub fn run(args: ViewArgs) -> anyhow::Result<ExitCode> {
+    let html = page(&args)?;
+    hoverplan::atomic::write_atomic(&args.out, html.as_bytes())
+        .map_err(|e| anyhow::anyhow!("cannot write {}: {e}", args.out.display()))?;
+    println!("wrote {} ({:.1} MB)", args.out.display(), html.len() as f64 / 1e6);
+    Ok(ExitCode::SUCCESS)
+}
+
+fn b64_f32(values: impl Iterator<Item = f64>) -> String {
+    let bytes: Vec<u8> = values.flat_map(|v| (v as f32).to_le_bytes()).collect();
+    base64::engine::general_purpose::STANDARD.encode(bytes)
+}
+
+fn data_url(module: &str) -> String {
+    format!("data:text/javascript;base64,{}", base64::engine::general_purpose::STANDARD.encode(module))
+}
+
+/// The HTML page for the plan in `args`.
+fn page(args: &ViewArgs) -> anyhow::Result<String> {
+    let plan = PlanFile::load(&args.plan)?;
+    let w = super::verify::world(&plan, args.scenario.as_deref())?;
+    let ps = &plan.scenario;
+    let h = ps.final_time / ps.horizon_steps as f64;
+    let y0 = hover_state(&w.vehicle, w.start, 0.0);
+    let (rep, states) = verify(&w.env, &w.vehicle, &y0, &plan.controls, h, w.goal, w.d_min);
+    let dt = h / ((states.len() - 1) / plan.controls.len()) as f64;
+    let samples: Vec<&[f64; 10]> = states.iter().step_by(SAMPLE_EVERY).collect();
+    let speed = |s: &[f64; 10]| (s[3] * s[3] + s[4] * s[4] + s[5] * s[5]).sqrt();
+    let max_speed = samples.iter().map(|s| speed(s)).fold(0.0, f64::max);
+    let roadmap = plan.roadmap.as_ref().map(|r| {
+        json!({
+            "nodes": r.nodes.iter().flatten().collect::<Vec<_>>(),
+            "edges": r.edges.iter().flatten().collect::<Vec<_>>(),
+            "unchecked_edges": r.unchecked_edges.iter().flatten().collect::<Vec<_>>(),
+        })
+    });
+    let data = json!({
+        "name": ps.name,
+        "status": plan.status,
+        "d_min": w.d_min,
+        "final_time": ps.final_time,
+        "start": w.start,
+        "goal": w.goal,
+        "mesh": {
+            "triangles": w.env.stats().triangles,
+            "positions": b64_f32(w.env.triangles().flat_map(|t| t.into_iter().flat_map(|v| v.to_array()))),
+        },
+        "roadmap": roadmap,
+        "prepath": plan.prepath,
+        "refined_path": plan.refined_path,
+        "flown": {
+            "dt": dt * SAMPLE_EVERY as f64,
+            "max_speed": max_speed,
+            "min_clearance": rep.min_clearance,
+            "length": rep.flown_length,
+            "samples": b64_f32(samples.iter().flat_map(|s| [s[0], s[1], s[2], speed(s), s[6], s[7], s[8]])),
+        },
+    });
+    let importmap = json!({ "imports": {
+        "three": data_url(THREE),
+        "three/addons/controls/OrbitControls.js": data_url(ORBIT),
+    }});
+    // JSON inside <script> must not contain "</"; "<\/" is the same JSON string.
+    let embed = |v: &serde_json::Value| v.to_string().replace("</", "<\\/");
+    let title = format!("{} ({})", ps.name, plan.status).replace('&', "&amp;").replace('<', "&lt;");
+    Ok(TEMPLATE
+        .replace("{{TITLE}}", &title)
+        .replace("{{IMPORTMAP}}", &embed(&importmap))
+        .replace("{{DATA}}", &embed(&data))
+        .replace("{{SCRIPT}}", SCRIPT))
+}
