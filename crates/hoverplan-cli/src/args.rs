@@ -10,6 +10,13 @@ pub struct Cli {
     /// The command to run.
     #[command(subcommand)]
     pub command: Command,
+    /// More output: -v logs each stage (and `plan` prints the solver's iteration log), -vv each
+    /// SQP iteration, -vvv everything. `RUST_LOG` is not read; these flags decide.
+    #[arg(long, short, global = true, action = clap::ArgAction::Count)]
+    pub verbose: u8,
+    /// Less output: no progress bars, errors only, and `plan` prints only its status line.
+    #[arg(long, short, global = true, conflicts_with = "verbose")]
+    pub quiet: bool,
 }
 
 /// hoverplan's commands.
@@ -92,9 +99,6 @@ pub struct BenchArgs {
     /// Solver options for every run (runs are sequential so timings stay comparable).
     #[command(flatten)]
     pub solver: SolverFlags,
-    /// No progress bar.
-    #[arg(long, short)]
-    pub quiet: bool,
 }
 
 /// `hoverplan plan <scenario> [...]`
@@ -121,12 +125,6 @@ pub struct PlanArgs {
     /// with a verified plan, found by bisection; plan.json's final_time is that tf.
     #[arg(long, value_enum, default_value_t = ObjectiveArg::Effort)]
     pub objective: ObjectiveArg,
-    /// Print only the status line.
-    #[arg(long, short)]
-    pub quiet: bool,
-    /// Also print the solver's iteration log.
-    #[arg(long, short)]
-    pub verbose: bool,
 }
 
 /// Options shared by `plan` and `bench`.

@@ -5,10 +5,40 @@ mod args;
 mod commands;
 
 use clap::Parser;
+use std::io::IsTerminal;
 use std::process::ExitCode;
+use tracing_subscriber::filter::LevelFilter;
+use tracing_subscriber::layer::SubscriberExt;
+use tracing_subscriber::util::SubscriberInitExt;
+use tracing_subscriber::Layer;
+
+/// Logs on stderr at the level `-v`/`-q` ask for, and a progress line per active stage (roadmap,
+/// densification, SQP, verification, bench) drawn only when stderr is a terminal and not `-q`.
+fn init_logging(quiet: bool, verbose: u8) {
+    let level = match (quiet, verbose) {
+        (true, _) => LevelFilter::ERROR,
+        (false, 0) => LevelFilter::WARN,
+        (false, 1) => LevelFilter::INFO,
+        (false, 2) => LevelFilter::DEBUG,
+        _ => LevelFilter::TRACE,
+    };
+    let progress = tracing_indicatif::IndicatifLayer::new().with_progress_style(
+        indicatif::ProgressStyle::with_template("{spinner} {span_name}{{{span_fields}}} {elapsed}")
+            .expect("valid template"),
+    );
+    let logs = tracing_subscriber::fmt::layer()
+        .with_writer(progress.get_stderr_writer())
+        .with_target(false)
+        .with_ansi(std::io::stderr().is_terminal())
+        .without_time()
+        .with_filter(level);
+    let bars = (!quiet).then(|| progress.with_filter(LevelFilter::INFO));
+    tracing_subscriber::registry().with(logs).with(bars).init();
+}
 
 fn main() -> ExitCode {
     let cli = args::Cli::parse();
+    init_logging(cli.quiet, cli.verbose);
     match commands::run(cli) {
         Ok(code) => code,
         Err(e) => {

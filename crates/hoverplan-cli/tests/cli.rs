@@ -401,3 +401,25 @@ fn view_writes_one_page_and_rejects_a_bad_plan() {
     assert!(stderr(&o).contains("roadmap.edges"), "{}", stderr(&o));
     assert!(!never.exists());
 }
+
+#[test]
+fn verbosity_flags_decide_what_reaches_stderr() {
+    // Off a terminal: no progress bars, no escape codes, nothing on stderr by default.
+    let o = hoverplan(&["plan", "simple", "--seed", "1"]);
+    assert_eq!(o.status.code(), Some(0));
+    assert_eq!(stderr(&o), "", "stderr off a terminal must stay clean");
+    // -v: one log line per stage on stderr, and the iteration table on stdout.
+    let o = hoverplan(&["plan", "simple", "--seed", "1", "-v"]);
+    let err = stderr(&o);
+    assert!(err.contains("INFO") && err.contains("nlp solved") && err.contains("verified"), "{err}");
+    assert!(!err.contains('\u{1b}'), "no colour codes when stderr is a pipe");
+    assert!(stdout(&o).contains("qp it"), "{}", stdout(&o));
+    // -vv: every SQP iteration.
+    let o = hoverplan(&["-vv", "plan", "simple", "--seed", "1"]);
+    assert!(stderr(&o).contains("sqp iteration"));
+    // -q: the status line only.
+    let o = hoverplan(&["plan", "simple", "--seed", "1", "-q"]);
+    assert_eq!(stdout(&o).lines().count(), 1, "{}", stdout(&o));
+    assert_eq!(stderr(&o), "");
+    assert_eq!(hoverplan(&["plan", "simple", "-q", "-v"]).status.code(), Some(2), "-q and -v conflict");
+}

@@ -3,11 +3,11 @@
 use crate::args::BenchArgs;
 use hoverplan::plan::{plan, plan_json, PlanStatus};
 use hoverplan::scenario::Scenario;
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use indicatif::ProgressStyle;
 use serde_json::json;
-use std::io::IsTerminal;
 use std::process::ExitCode;
 use std::time::Instant;
+use tracing_indicatif::span_ext::IndicatifSpanExt;
 
 /// Table II (Core 2 Duo 2.8 GHz, Python + IPOPT + PQP, 10 successful runs each): PRM
 /// construction s, solver iterations, solver CPU s, CPU-to-flight-time ratio.
@@ -57,11 +57,12 @@ pub fn run(args: BenchArgs) -> anyhow::Result<ExitCode> {
         super::plan::apply_overrides(&mut s, &args.solver);
         scenarios.push((s, t.elapsed().as_secs_f64()));
     }
-    let bar = ProgressBar::new((scenarios.len() * seeds.len()) as u64);
-    if args.quiet || !std::io::stderr().is_terminal() {
-        bar.set_draw_target(ProgressDrawTarget::hidden());
-    }
-    bar.set_style(ProgressStyle::with_template("{bar:40} {pos}/{len} {msg}").expect("valid template"));
+    // The bar is the `bench` span's (drawn by the CLI's progress layer, hidden off a terminal
+    // and with -q); each plan's stages show beneath it.
+    let bar = tracing::info_span!("bench");
+    bar.pb_set_style(&ProgressStyle::with_template("{bar:40} {pos}/{len} {msg} {elapsed}").expect("valid template"));
+    bar.pb_set_length((scenarios.len() * seeds.len()) as u64);
+    let _entered = bar.enter();
     let mut runs = Vec::new();
     let mut rows = Vec::new();
     let mut ompl: Vec<(String, Vec<super::ompl_log::OmplRun>)> = Vec::new();
@@ -75,7 +76,7 @@ pub fn run(args: BenchArgs) -> anyhow::Result<ExitCode> {
         let mut min_clear = f64::INFINITY;
         let mut ompl_runs = Vec::new();
         for &seed in &seeds {
-            bar.set_message(format!("{} seed {seed}", s.name));
+            bar.pb_set_message(&format!("{} seed {seed}", s.name));
             let p = super::with_threads(args.solver.threads, || plan(s, seed))?;
             prm.push(p.timings.roadmap + p.timings.query);
             // All attempts count (a fallback solve adds its iterations).
@@ -99,7 +100,7 @@ pub fn run(args: BenchArgs) -> anyhow::Result<ExitCode> {
                 });
             }
             runs.push(plan_json(s, &p, *load_s));
-            bar.inc(1);
+            bar.pb_inc(1);
         }
         ompl.push((format!("hoverplan_sqp_{}", s.name), ompl_runs));
         rows.push((
@@ -112,7 +113,6 @@ pub fn run(args: BenchArgs) -> anyhow::Result<ExitCode> {
             min_clear,
         ));
     }
-    bar.finish_and_clear();
     println!(
         "{:<10} | {:>17} | {:>15} | {:>17} | {:>15} | {:>7} | {:>9}",
         "scenario", "PRM s (paper)", "iters (paper)", "solver s (paper)", "ratio (paper)", "success", "min clr m"

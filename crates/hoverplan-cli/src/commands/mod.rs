@@ -12,12 +12,22 @@ mod view;
 use crate::args::{Cli, Command};
 use std::process::ExitCode;
 
+/// How much a command prints, from the global `-v`/`-q`.
+#[derive(Debug, Clone, Copy)]
+pub struct Verbosity {
+    /// `-q`.
+    pub quiet: bool,
+    /// The number of `-v`.
+    pub verbose: u8,
+}
+
 /// Runs the parsed command; `Err` means bad input (exit 2).
 pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
+    let v = Verbosity { quiet: cli.quiet, verbose: cli.verbose };
     match cli.command {
         Command::Scenario(c) => scenario::run(c),
         Command::Roadmap(a) => roadmap::run(a),
-        Command::Plan(a) => plan::run(a),
+        Command::Plan(a) => plan::run(a, v),
         Command::Bench(a) => bench::run(a),
         Command::Verify(a) => verify::run(a),
         Command::Plot(a) => plot::run(a),
@@ -30,6 +40,10 @@ pub fn with_threads<T: Send>(threads: Option<usize>, f: impl FnOnce() -> T + Sen
     match threads {
         None => Ok(f()),
         Some(0) => anyhow::bail!("--threads must be at least 1"),
-        Some(n) => Ok(rayon::ThreadPoolBuilder::new().num_threads(n).build()?.install(f)),
+        Some(n) => {
+            // The pool's workers carry the caller's span, so progress and logs nest under it.
+            let span = tracing::Span::current();
+            Ok(rayon::ThreadPoolBuilder::new().num_threads(n).build()?.install(|| span.in_scope(f)))
+        }
     }
 }

@@ -23,7 +23,7 @@ pub fn apply_overrides(s: &mut Scenario, flags: &SolverFlags) {
     }
 }
 
-pub fn run(args: PlanArgs) -> anyhow::Result<ExitCode> {
+pub fn run(args: PlanArgs, v: super::Verbosity) -> anyhow::Result<ExitCode> {
     if args.solver == SolverArg::Ipopt {
         anyhow::bail!(
             "--solver ipopt: this build has no IPOPT backend (it is planned as the opt-in cargo feature `ipopt`); use --solver sqp"
@@ -59,17 +59,17 @@ pub fn run(args: PlanArgs) -> anyhow::Result<ExitCode> {
         hoverplan::atomic::write_atomic_with(csv, |w| write_csv(&s, &p, w))
             .map_err(|e| anyhow::anyhow!("cannot write {}: {e}", csv.display()))?;
     }
-    print_summary(&s, &p, load_s, &args);
+    print_summary(&s, &p, load_s, v);
     Ok(if p.status == PlanStatus::Success { ExitCode::SUCCESS } else { ExitCode::from(1) })
 }
 
-fn print_summary(s: &Scenario, p: &Plan, load_s: f64, args: &PlanArgs) {
+fn print_summary(s: &Scenario, p: &Plan, load_s: f64, v: super::Verbosity) {
     let status = serde_json::to_value(p.status).ok().and_then(|v| v.as_str().map(String::from)).unwrap_or_default();
     println!("{} seed {}: {status}", s.name, p.seed);
     if let Some(m) = &p.message {
         println!("  {m}");
     }
-    if args.quiet {
+    if v.quiet {
         return;
     }
     let t = &p.timings;
@@ -96,7 +96,7 @@ fn print_summary(s: &Scenario, p: &Plan, load_s: f64, args: &PlanArgs) {
         sv.eval_s * 1e3,
         sv.hessian_s * 1e3
     );
-    if args.verbose {
+    if v.verbose > 0 {
         println!(
             "  {:>4} {:>13} {:>9} {:>9} {:>9} {:>9} {:>9} {:>6} {:>5}",
             "it", "J", "viol", "stat", "step", "alpha", "radius", "rows", "qp it"

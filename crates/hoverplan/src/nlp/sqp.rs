@@ -170,6 +170,7 @@ fn elastic_qp(
 /// constraint violated; `MaxIterations`; `NumericalError` when a QP fails or no step decreases
 /// the merit.
 pub fn solve(tr: &Transcription, x0: &[f64], set: &SolverSettings, qp_solver: &mut dyn QpSolver) -> SolveReport {
+    let _span = tracing::info_span!("sqp", n = tr.n).entered();
     let n = tr.dim();
     let (lo, hi) = tr.bounds();
     let mut x: Vec<f64> = x0.iter().zip(lo.iter().zip(&hi)).map(|(v, (l, h))| v.clamp(*l, *h)).collect();
@@ -243,6 +244,15 @@ pub fn solve(tr: &Transcription, x0: &[f64], set: &SolverSettings, qp_solver: &m
             }
             alpha *= 0.5;
         }
+        tracing::debug!(
+            iteration = it,
+            objective = ev.cost,
+            max_violation = ev.max_violation,
+            stationarity = pr.stationarity,
+            radius,
+            collision_rows = mc,
+            "sqp iteration"
+        );
         pr.history.push(IterationLog {
             objective: ev.cost,
             max_violation: ev.max_violation,

@@ -28,6 +28,7 @@ pub fn min_time(scenario: &Scenario, seed: u64, rel_tol: f64) -> (Plan, Scenario
         let mut s = scenario.clone();
         s.settings.final_time = tf;
         let p = plan(&s, seed);
+        tracing::info!(final_time = tf, status = ?p.status, "min-time probe");
         probes.push(Probe { final_time: tf, status: p.status });
         (p, s)
     };

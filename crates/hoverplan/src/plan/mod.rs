@@ -200,6 +200,7 @@ pub fn transcription_with<'a>(
 
 /// Plans the scenario with `seed`.
 pub fn plan(scenario: &Scenario, seed: u64) -> Plan {
+    let _span = tracing::info_span!("plan", scenario = %scenario.name, seed).entered();
     let t0 = Instant::now();
     let set = &scenario.settings;
     let p = &set.vehicle;
@@ -234,7 +235,7 @@ pub fn plan(scenario: &Scenario, seed: u64) -> Plan {
         verification: None,
         message: None,
     };
-    let (map, path) = find_path(scenario, seed);
+    let (map, path) = tracing::info_span!("roadmap").in_scope(|| find_path(scenario, seed));
     plan.roadmap = RoadmapSketch::of(&map);
     drop(map);
     let path = match path {
@@ -266,6 +267,7 @@ pub fn plan(scenario: &Scenario, seed: u64) -> Plan {
         let t = Instant::now();
         let (tr, x0) = transcription_with(scenario, &path.refined, guess);
         let rep = nlp::solve(&tr, &x0, &set.solver, &mut ClarabelQp);
+        tracing::info!(guess = ?guess, status = ?rep.status, iterations = rep.iterations, objective = rep.objective, "nlp solved");
         plan.timings.nlp += t.elapsed().as_secs_f64();
         plan.controls = (1..=n).map(|i| tr.control(&rep.x, i)).collect();
         plan.states = (0..=n).map(|j| tr.state(&rep.x, j)).collect();
@@ -284,7 +286,9 @@ pub fn plan(scenario: &Scenario, seed: u64) -> Plan {
             attempts: std::mem::take(&mut plan.solver.attempts),
         };
         let t = Instant::now();
-        let (rv, _) = verify::verify(&scenario.env, p, &y0, &plan.controls, h, set.goal, set.d_min);
+        let (rv, _) = tracing::info_span!("verify")
+            .in_scope(|| verify::verify(&scenario.env, p, &y0, &plan.controls, h, set.goal, set.d_min));
+        tracing::info!(safe = rv.safe, min_clearance = rv.min_clearance, "verified");
         plan.timings.verify += t.elapsed().as_secs_f64();
         plan.status = match rep.status {
             SolverStatus::Converged if rv.safe => PlanStatus::Success,
@@ -322,5 +326,6 @@ pub fn plan(scenario: &Scenario, seed: u64) -> Plan {
         .fold(f64::INFINITY, f64::min);
     plan.verification = report;
     plan.timings.total = t0.elapsed().as_secs_f64();
+    tracing::info!(status = ?plan.status, total_s = plan.timings.total, "planned");
     plan
 }

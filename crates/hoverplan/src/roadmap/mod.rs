@@ -109,6 +109,12 @@ pub fn query_densifying(
             }
             Err(why) => {
                 let t = Instant::now();
+                let _span = tracing::info_span!("densify", round = rounds + 1, nodes = map.nodes().len()).entered();
+                tracing::info!(
+                    round = rounds + 1,
+                    nodes = map.nodes().len(),
+                    "no pre-path yet ({why}); densifying the roadmap"
+                );
                 let added = map.densify(env, set.prm_nodes);
                 *build_s += t.elapsed().as_secs_f64();
                 if added == 0 {
