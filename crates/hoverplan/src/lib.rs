@@ -7,6 +7,8 @@
 
 pub mod atomic;
 pub mod env;
+#[doc(hidden)]
+pub mod fuzz_checks;
 pub mod model;
 pub mod nlp;
 pub mod plan;

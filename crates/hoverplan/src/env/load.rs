@@ -45,31 +45,38 @@ pub fn load_mesh(path: &Path) -> Result<TriangleSoup, EnvError> {
     let io = |cause| EnvError::Io { path: path.to_path_buf(), cause };
     let file = std::fs::File::open(path).map_err(io)?;
     match format {
-        MeshFormat::Obj => {
+        // STL is read through a buffer, never held whole.
+        MeshFormat::Stl => read_stl(&mut BufReader::new(file), path),
+        _ => {
             let bytes = std::fs::read(path).map_err(io)?;
-            load_obj(&bytes, path)
-        }
-        MeshFormat::Stl => {
-            let mut r = BufReader::new(file);
-            let mesh = stl_io::read_stl(&mut r).map_err(|e| EnvError::Parse {
-                path: path.to_path_buf(),
-                location: None,
-                message: format!("not a valid ASCII or binary STL file: {e}"),
-            })?;
-            Ok(TriangleSoup {
-                vertices: mesh.vertices.iter().map(|v| v.0.map(f64::from)).collect(),
-                triangles: mesh.faces.iter().map(|f| f.vertices.map(|k| k as u64)).collect(),
-            })
-        }
-        MeshFormat::Ply => {
-            let bytes = std::fs::read(path).map_err(io)?;
-            super::ply::parse_ply(&bytes).map_err(|(location, message)| EnvError::Parse {
-                path: path.to_path_buf(),
-                location,
-                message,
-            })
+            parse_mesh(&bytes, format, path)
         }
     }
+}
+
+/// Parses mesh file contents in `format`; `path` names the source in errors.
+pub fn parse_mesh(bytes: &[u8], format: MeshFormat, path: &Path) -> Result<TriangleSoup, EnvError> {
+    match format {
+        MeshFormat::Obj => load_obj(bytes, path),
+        MeshFormat::Stl => read_stl(&mut std::io::Cursor::new(bytes), path),
+        MeshFormat::Ply => super::ply::parse_ply(bytes).map_err(|(location, message)| EnvError::Parse {
+            path: path.to_path_buf(),
+            location,
+            message,
+        }),
+    }
+}
+
+fn read_stl<R: std::io::Read + std::io::Seek>(r: &mut R, path: &Path) -> Result<TriangleSoup, EnvError> {
+    let mesh = stl_io::read_stl(r).map_err(|e| EnvError::Parse {
+        path: path.to_path_buf(),
+        location: None,
+        message: format!("not a valid ASCII or binary STL file: {e}"),
+    })?;
+    Ok(TriangleSoup {
+        vertices: mesh.vertices.iter().map(|v| v.0.map(f64::from)).collect(),
+        triangles: mesh.faces.iter().map(|f| f.vertices.map(|k| k as u64)).collect(),
+    })
 }
 
 fn load_obj(bytes: &[u8], path: &Path) -> Result<TriangleSoup, EnvError> {

@@ -11,7 +11,7 @@ mod write;
 
 pub use clearance::{dist_beta, ClearanceBranch, RefClearance, SegmentClearance};
 pub use error::EnvError;
-pub use load::{load_mesh, MeshFormat};
+pub use load::{load_mesh, parse_mesh, MeshFormat};
 pub use mesh::{Environment, MeshStats, TriangleSoup};
 pub use parry3d_f64::math::Vector as Vec3;
 pub use write::{write_obj, write_ply, write_stl};

@@ -32,6 +32,21 @@ pub fn fmt_point(p: [f64; 3]) -> String {
     format!("({}, {}, {})", c[0], c[1], c[2])
 }
 
+impl ScenarioSettings {
+    /// Parses scenario text (TOML, or JSON when `json`) and validates everything that does not
+    /// need the mesh; `path` names the source in errors.
+    pub fn parse(text: &str, json: bool, path: &Path) -> Result<Self, ScenarioError> {
+        let parse_err = |message: String| ScenarioError::Parse { path: path.to_path_buf(), message };
+        let settings: ScenarioSettings = if json {
+            serde_json::from_str(text).map_err(|e| parse_err(e.to_string()))?
+        } else {
+            toml::from_str(text).map_err(|e| parse_err(e.to_string().trim_end().to_string()))?
+        };
+        validate_settings(&settings, &path.display().to_string())?;
+        Ok(settings)
+    }
+}
+
 impl Scenario {
     /// A built-in name (`simple`, `maze`, `twostorey`, `cave`) or the path of a scenario file.
     pub fn resolve(name_or_path: &str) -> Result<Self, ScenarioError> {
@@ -69,15 +84,9 @@ impl Scenario {
         }
         let text =
             std::fs::read_to_string(path).map_err(|cause| ScenarioError::Io { path: path.to_path_buf(), cause })?;
-        let parse_err = |message: String| ScenarioError::Parse { path: path.to_path_buf(), message };
-        let settings: ScenarioSettings = if ext == "toml" {
-            toml::from_str(&text).map_err(|e| parse_err(e.to_string().trim_end().to_string()))?
-        } else {
-            serde_json::from_str(&text).map_err(|e| parse_err(e.to_string()))?
-        };
-        let source_name = path.display().to_string();
         // Check what can be checked before the (possibly slow) mesh load.
-        validate_settings(&settings, &source_name)?;
+        let settings = ScenarioSettings::parse(&text, ext == "json", path)?;
+        let source_name = path.display().to_string();
         let mesh_path = path.parent().unwrap_or(Path::new("")).join(&settings.mesh);
         let env = Environment::load(&mesh_path)?;
         let name = settings

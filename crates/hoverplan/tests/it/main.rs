@@ -1,5 +1,6 @@
 //! Integration tests of the hoverplan library, in one binary.
 
+mod fuzz_replay;
 mod loaders;
 mod nlp;
 mod roadmap;
