@@ -140,6 +140,10 @@ pub struct SolverFlags {
     /// Worker threads (default: all cores). Plans are the same for any count.
     #[arg(long)]
     pub threads: Option<usize>,
+    /// Wall-clock budget per plan (for min-time: for the whole search), s. The planner returns
+    /// by then with the best verified plan so far, or status `timeout` (exit 1).
+    #[arg(long, value_name = "SECONDS")]
+    pub time_limit: Option<f64>,
 }
 
 /// What `plan` optimizes.

@@ -423,3 +423,24 @@ fn verbosity_flags_decide_what_reaches_stderr() {
     assert_eq!(stderr(&o), "");
     assert_eq!(hoverplan(&["plan", "simple", "-q", "-v"]).status.code(), Some(2), "-q and -v conflict");
 }
+
+#[test]
+fn time_limit_gives_timeout_without_controls_and_rejects_a_bad_value() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("plan.json");
+    let o = hoverplan(&["plan", "cave", "--seed", "1", "--time-limit", "0.01", "--out", out.to_str().unwrap()]);
+    let doc: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    match doc["status"].as_str().unwrap() {
+        "timeout" => {
+            assert_eq!(o.status.code(), Some(1));
+            assert_eq!(doc["controls"].as_array().unwrap().len(), 0, "no unverified controls");
+        }
+        "success" => assert_eq!(o.status.code(), Some(0)),
+        other => panic!("status {other}"),
+    }
+    for bad in ["--time-limit=0", "--time-limit=-1", "--time-limit=nan"] {
+        let o = hoverplan(&["plan", "simple", bad]);
+        assert_eq!(o.status.code(), Some(2), "--time-limit {bad}");
+        assert!(stderr(&o).contains("--time-limit"), "{}", stderr(&o));
+    }
+}

@@ -54,7 +54,7 @@ pub fn run(args: BenchArgs) -> anyhow::Result<ExitCode> {
     for name in &args.scenarios {
         let t = Instant::now();
         let mut s = Scenario::resolve(name)?;
-        super::plan::apply_overrides(&mut s, &args.solver);
+        super::plan::apply_overrides(&mut s, &args.solver)?;
         scenarios.push((s, t.elapsed().as_secs_f64()));
     }
     // The bar is the `bench` span's (drawn by the CLI's progress layer, hidden off a terminal

@@ -8,7 +8,13 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 /// Applies the solver flags shared by `plan` and `bench` to a scenario's settings.
-pub fn apply_overrides(s: &mut Scenario, flags: &SolverFlags) {
+pub fn apply_overrides(s: &mut Scenario, flags: &SolverFlags) -> anyhow::Result<()> {
+    if let Some(t) = flags.time_limit {
+        if !(t.is_finite() && t > 0.0) {
+            anyhow::bail!("--time-limit {t}: must be a positive number of seconds");
+        }
+        s.settings.time_limit = Some(t);
+    }
     if let Some(c) = flags.collision {
         s.settings.solver.collision = match c {
             CollisionArg::Flown => CollisionMode::Flown,
@@ -21,6 +27,7 @@ pub fn apply_overrides(s: &mut Scenario, flags: &SolverFlags) {
             GuessArg::Tracking => InitialGuess::Tracking,
         };
     }
+    Ok(())
 }
 
 pub fn run(args: PlanArgs, v: super::Verbosity) -> anyhow::Result<ExitCode> {
@@ -32,7 +39,7 @@ pub fn run(args: PlanArgs, v: super::Verbosity) -> anyhow::Result<ExitCode> {
     let t = Instant::now();
     let mut s = Scenario::resolve(&args.scenario)?;
     let load_s = t.elapsed().as_secs_f64();
-    apply_overrides(&mut s, &args.flags);
+    apply_overrides(&mut s, &args.flags)?;
     let seed = args.seed.unwrap_or(s.settings.seed);
     let tf0 = s.settings.final_time;
     let (p, s, probes) = match args.objective {

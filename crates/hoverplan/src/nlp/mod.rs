@@ -8,5 +8,5 @@ pub mod sqp;
 pub mod transcription;
 
 pub use settings::{CollisionMode, InitialGuess, SolverSettings};
-pub use sqp::{solve, SolveReport, SolverStatus};
+pub use sqp::{solve, solve_until, SolveReport, SolverStatus};
 pub use transcription::{Evaluation, Transcription};

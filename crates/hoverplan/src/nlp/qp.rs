@@ -23,6 +23,8 @@ pub struct Qp {
     pub a_in: Vec<(usize, usize, f64)>,
     /// Right-hand side of the inequalities.
     pub b_in: Vec<f64>,
+    /// Seconds the solver may take (none: no limit); running out is an error.
+    pub time_limit: Option<f64>,
 }
 
 /// A QP solution: the primal point and the multipliers of the equality and inequality rows.
@@ -72,7 +74,12 @@ impl QpSolver for ClarabelQp {
         let a = csc(me + mi, qp.n, &rows);
         let b: Vec<f64> = qp.b_eq.iter().chain(qp.b_in.iter()).copied().collect();
         let cones = [ZeroConeT(me), NonnegativeConeT(mi)];
-        let settings = DefaultSettings { verbose: false, max_iter: 200, ..DefaultSettings::default() };
+        let settings = DefaultSettings {
+            verbose: false,
+            max_iter: 200,
+            time_limit: qp.time_limit.unwrap_or(f64::INFINITY),
+            ..DefaultSettings::default()
+        };
         let mut solver =
             DefaultSolver::new(&p, &qp.q, &a, &b, &cones, settings).map_err(|e| QpError(format!("setup: {e:?}")))?;
         solver.solve();

@@ -24,6 +24,9 @@ pub enum SolverStatus {
     Infeasible,
     /// The QP failed or the line search found no decrease.
     NumericalError,
+    /// The deadline passed first. The report's `x` is then the feasible iterate of lowest J
+    /// seen, if there was one (`max_violation` says whether it is feasible), else the last.
+    Timeout,
 }
 
 /// The solver's outcome.
@@ -170,6 +173,19 @@ fn elastic_qp(
 /// constraint violated; `MaxIterations`; `NumericalError` when a QP fails or no step decreases
 /// the merit.
 pub fn solve(tr: &Transcription, x0: &[f64], set: &SolverSettings, qp_solver: &mut dyn QpSolver) -> SolveReport {
+    solve_until(tr, x0, set, qp_solver, None)
+}
+
+/// [`solve`], stopping with [`SolverStatus::Timeout`] once `deadline` has passed (checked
+/// before each QP and each line-search trial, so the overrun is at most one QP solve or one
+/// evaluation).
+pub fn solve_until(
+    tr: &Transcription,
+    x0: &[f64],
+    set: &SolverSettings,
+    qp_solver: &mut dyn QpSolver,
+    deadline: Option<Instant>,
+) -> SolveReport {
     let _span = tracing::info_span!("sqp", n = tr.n).entered();
     let n = tr.dim();
     let (lo, hi) = tr.bounds();
@@ -181,20 +197,46 @@ pub fn solve(tr: &Transcription, x0: &[f64], set: &SolverSettings, qp_solver: &m
     let mut radius = 1.0f64;
     let mut tr = tr.clone();
     tr.screen = screen_for(set, radius);
+    tr.deadline = deadline;
     let tr = &mut tr;
     let mut pr = Progress { last_step: f64::INFINITY, stationarity: f64::INFINITY, ..Default::default() };
-    let mut ev = pr.evaluate(tr, &x, true);
+    let late = || deadline.is_some_and(|d| Instant::now() >= d);
+    let mut ev = pr.evaluate(tr, &x, !late());
+    // The feasible iterate of lowest J so far: what a timeout returns.
+    let mut best: Option<(Vec<f64>, Evaluation)> = None;
     for it in 0..set.max_iterations {
+        let feasible_now =
+            !ev.incomplete && ev.max_defect <= set.tol_violation && ev.max_collision <= set.tol_clearance;
+        if feasible_now && best.as_ref().is_none_or(|(_, b)| ev.cost < b.cost) {
+            best = Some((x.clone(), ev.clone()));
+        }
+        if late() || ev.incomplete {
+            return match best {
+                Some((bx, bev)) => pr.finish(SolverStatus::Timeout, bx, it, &bev),
+                None => {
+                    let incomplete = ev.incomplete;
+                    let mut r = pr.finish(SolverStatus::Timeout, x, it, &ev);
+                    if incomplete {
+                        r.max_violation = f64::INFINITY; // unknown: some constraints went unevaluated
+                    }
+                    r
+                }
+            };
+        }
         let t = Instant::now();
         let mut hess = cost_hess.clone();
         hess.extend(dynamics_curvature(tr, &x, &lambda));
         hess.extend((0..n).map(|c| (c, c, set.regularization)));
         pr.hessian_s += t.elapsed().as_secs_f64();
-        let qp = elastic_qp(&ev, &hess, &x, (&lo, &hi), (&scales, radius), rho);
+        let mut qp = elastic_qp(&ev, &hess, &x, (&lo, &hi), (&scales, radius), rho);
+        qp.time_limit = deadline.map(|d| d.saturating_duration_since(Instant::now()).as_secs_f64());
         let t = Instant::now();
         let sol = qp_solver.solve(&qp);
         pr.qp_s += t.elapsed().as_secs_f64();
         let Ok(sol) = sol else {
+            if late() {
+                continue; // out of time inside the QP: reported at the top of the loop
+            }
             return pr.finish(SolverStatus::NumericalError, x, it, &ev);
         };
         let mc = ev.collisions.len();
@@ -231,9 +273,12 @@ pub fn solve(tr: &Transcription, x0: &[f64], set: &SolverSettings, qp_solver: &m
         let mut alpha = 1.0;
         let mut accepted = None;
         let mut ratio = f64::NEG_INFINITY;
-        while alpha >= 1e-4 {
+        while alpha >= 1e-4 && !late() {
             let xt: Vec<f64> = x.iter().zip(d).map(|(a, b)| a + alpha * b).collect();
             let trial = pr.evaluate(tr, &xt, false);
+            if trial.incomplete {
+                break;
+            }
             let phi = trial.cost + rho_m * trial.l1_violation;
             if alpha == 1.0 && pred > 0.0 {
                 ratio = (phi0 - phi) / pred;
@@ -264,6 +309,9 @@ pub fn solve(tr: &Transcription, x0: &[f64], set: &SolverSettings, qp_solver: &m
             qp_iterations: sol.iterations,
         });
         let Some(xn) = accepted else {
+            if late() {
+                continue; // the timeout is reported at the top of the loop
+            }
             return pr.finish(SolverStatus::NumericalError, x, it + 1, &ev);
         };
         x = xn;

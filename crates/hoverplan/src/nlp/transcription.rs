@@ -102,6 +102,9 @@ pub struct Evaluation {
     /// Smallest clearance of a constrained segment minus its required distance (m); +∞ when
     /// all are beyond the screen.
     pub min_slack: f64,
+    /// The transcription's deadline passed during this evaluation and some intervals' collision
+    /// constraints were skipped: nothing about feasibility can be concluded from it.
+    pub incomplete: bool,
 }
 
 /// A transcribed planning problem.
@@ -133,6 +136,9 @@ pub struct Transcription<'a> {
     pub guide: Vec<Vec3>,
     /// Screening margin beyond the required distance, m.
     pub screen: f64,
+    /// Past this instant, evaluations skip the remaining collision queries and say so
+    /// ([`Evaluation::incomplete`]), so that a time limit is not overrun by a whole evaluation.
+    pub deadline: Option<std::time::Instant>,
 }
 
 impl Transcription<'_> {
@@ -285,6 +291,7 @@ impl Transcription<'_> {
             slack: f64,
             l1: f64,
             max_c: f64,
+            incomplete: bool,
         }
         let per: Vec<Interval> = self.map_intervals(|i| {
             let (yp, u) = (self.state(x, i - 1), self.control(x, i));
@@ -298,6 +305,11 @@ impl Transcription<'_> {
             let mut slack = f64::INFINITY;
             let (ra, rb) = self.refs[i - 1];
             let pos = |s: &State| Vec3::new(s[0], s[1], s[2]);
+            if self.deadline.is_some_and(|d| std::time::Instant::now() >= d) {
+                let end = *states.last().expect("non-empty");
+                let jac = jacs.map(|j| *j.last().expect("non-empty"));
+                return Interval { end, jac, rows, slack, l1: 0.0, max_c: 0.0, incomplete: true };
+            }
             // The segments and, per end point, the gradient map: (column, Jacobian rows 0..3).
             let segs: Vec<(usize, usize)> = match self.mode {
                 CollisionMode::Paper => vec![(0, 1)],
@@ -387,8 +399,9 @@ impl Transcription<'_> {
             }
             let end = *states.last().expect("non-empty");
             let jac = jacs.map(|j| *j.last().expect("non-empty"));
-            Interval { end, jac, rows, slack, l1, max_c }
+            Interval { end, jac, rows, slack, l1, max_c, incomplete: false }
         });
+        ev.incomplete = per.iter().any(|it| it.incomplete);
         for (k, it) in per.into_iter().enumerate() {
             let i = k + 1;
             let yi = self.state(x, i);

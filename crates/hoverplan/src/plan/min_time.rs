@@ -22,11 +22,17 @@ pub struct Probe {
 /// The fastest verified plan found, the scenario with its tf set to that time, and every probe.
 /// `rel_tol` is the bracket's relative width at which the search stops. When even the scenario's
 /// own tf gives no verified plan, that plan is returned as it is.
+///
+/// With `time_limit` set, it bounds the whole search: each probe gets what remains, and the
+/// search ends with the best verified plan so far when it runs out.
 pub fn min_time(scenario: &Scenario, seed: u64, rel_tol: f64) -> (Plan, Scenario, Vec<Probe>) {
+    let t0 = std::time::Instant::now();
+    let remaining = || scenario.settings.time_limit.map(|t| t - t0.elapsed().as_secs_f64());
     let mut probes = Vec::new();
     let at = |tf: f64, probes: &mut Vec<Probe>| {
         let mut s = scenario.clone();
         s.settings.final_time = tf;
+        s.settings.time_limit = remaining().map(|r| r.max(1e-3));
         let p = plan(&s, seed);
         tracing::info!(final_time = tf, status = ?p.status, "min-time probe");
         probes.push(Probe { final_time: tf, status: p.status });
@@ -42,7 +48,7 @@ pub fn min_time(scenario: &Scenario, seed: u64, rel_tol: f64) -> (Plan, Scenario
     let a_max = v.gravity * v.tilt_max.tan();
     let mut lo = (2.0 * (length / a_max).sqrt()).min(scenario.settings.final_time);
     let mut hi = scenario.settings.final_time;
-    while hi - lo > rel_tol * hi {
+    while hi - lo > rel_tol * hi && remaining().is_none_or(|r| r > 0.0) {
         let mid = 0.5 * (lo + hi);
         let (p, s) = at(mid, &mut probes);
         if p.status == PlanStatus::Success {

@@ -13,11 +13,11 @@ use crate::env::Vec3;
 use crate::model::{hover_state, Control, State};
 use crate::nlp::qp::ClarabelQp;
 use crate::nlp::{self, InitialGuess, SolverStatus, Transcription};
-use crate::roadmap::{find_path, EdgeStatus, Roadmap, RoadmapError};
+use crate::roadmap::{find_path_until, EdgeStatus, Roadmap, RoadmapError};
 use crate::scenario::Scenario;
 use crate::verify::{self, VerifyReport};
 use serde::Serialize;
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 /// The outcome of planning, as in plan.json's `status`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -33,6 +33,8 @@ pub enum PlanStatus {
     Infeasible,
     /// The solver converged but the independent verification failed.
     Unsafe,
+    /// The time limit ran out before a verified plan was found.
+    Timeout,
 }
 
 /// Wall-clock seconds per stage.
@@ -193,6 +195,7 @@ pub fn transcription_with<'a>(
         refs,
         guide: refined.to_vec(),
         screen: set.solver.screen_margin,
+        deadline: None,
     };
     let x0 = tr.pack(&controls, &states);
     (tr, x0)
@@ -203,6 +206,9 @@ pub fn plan(scenario: &Scenario, seed: u64) -> Plan {
     let _span = tracing::info_span!("plan", scenario = %scenario.name, seed).entered();
     let t0 = Instant::now();
     let set = &scenario.settings;
+    // The solver stops this much before the deadline, leaving time to verify what it has: a
+    // verification takes tens of milliseconds on the built-ins (see `bench`).
+    let solve_deadline = set.time_limit.map(|t| t0 + Duration::from_secs_f64(t - (0.15 * t).clamp(0.005, 0.2)));
     let p = &set.vehicle;
     let n = set.horizon_steps;
     let h = set.final_time / n as f64;
@@ -235,12 +241,15 @@ pub fn plan(scenario: &Scenario, seed: u64) -> Plan {
         verification: None,
         message: None,
     };
-    let (map, path) = tracing::info_span!("roadmap").in_scope(|| find_path(scenario, seed));
+    let (map, path) = tracing::info_span!("roadmap").in_scope(|| find_path_until(scenario, seed, solve_deadline));
     plan.roadmap = RoadmapSketch::of(&map);
     drop(map);
     let path = match path {
         Ok(r) => r,
-        Err(e @ RoadmapError::NoPath { .. }) => {
+        Err(e) => {
+            if matches!(e, RoadmapError::Timeout { .. }) {
+                plan.status = PlanStatus::Timeout;
+            }
             plan.message = Some(e.to_string());
             plan.timings.total = t0.elapsed().as_secs_f64();
             plan.timings.roadmap = plan.timings.total;
@@ -263,10 +272,17 @@ pub fn plan(scenario: &Scenario, seed: u64) -> Plan {
         });
     }
     let mut report = None;
+    let limit = set.time_limit.unwrap_or(f64::INFINITY);
+    // What stands if the time runs out before the first solve.
+    plan.status = PlanStatus::Timeout;
+    plan.message = Some(format!("time limit of {limit} s reached after the roadmap, before the NLP"));
     for guess in guesses {
+        if solve_deadline.is_some_and(|d| Instant::now() >= d) {
+            break;
+        }
         let t = Instant::now();
         let (tr, x0) = transcription_with(scenario, &path.refined, guess);
-        let rep = nlp::solve(&tr, &x0, &set.solver, &mut ClarabelQp);
+        let rep = nlp::solve_until(&tr, &x0, &set.solver, &mut ClarabelQp, solve_deadline);
         tracing::info!(guess = ?guess, status = ?rep.status, iterations = rep.iterations, objective = rep.objective, "nlp solved");
         plan.timings.nlp += t.elapsed().as_secs_f64();
         plan.controls = (1..=n).map(|i| tr.control(&rep.x, i)).collect();
@@ -285,6 +301,23 @@ pub fn plan(scenario: &Scenario, seed: u64) -> Plan {
             initial_guess: guess,
             attempts: std::mem::take(&mut plan.solver.attempts),
         };
+        if rep.status == SolverStatus::Timeout
+            && rep.max_violation > set.solver.tol_clearance.max(set.solver.tol_violation)
+        {
+            // Out of time at an infeasible iterate: nothing there can pass verification.
+            plan.status = PlanStatus::Timeout;
+            plan.message = Some(format!(
+                "time limit of {limit} s reached after {} iterations without a feasible iterate (max violation {:.2e})",
+                rep.iterations, rep.max_violation
+            ));
+            plan.solver.attempts.push(Attempt {
+                initial_guess: guess,
+                solver_status: rep.status,
+                iterations: rep.iterations,
+                status: plan.status,
+            });
+            break;
+        }
         let t = Instant::now();
         let (rv, _) = tracing::info_span!("verify")
             .in_scope(|| verify::verify(&scenario.env, p, &y0, &plan.controls, h, set.goal, set.d_min));
@@ -295,6 +328,9 @@ pub fn plan(scenario: &Scenario, seed: u64) -> Plan {
             SolverStatus::Converged => PlanStatus::Unsafe,
             SolverStatus::Infeasible => PlanStatus::Infeasible,
             SolverStatus::MaxIterations | SolverStatus::NumericalError => PlanStatus::NotConverged,
+            // Out of time: a verified iterate is still a safe plan to fly, just not optimal.
+            SolverStatus::Timeout if rv.safe => PlanStatus::Success,
+            SolverStatus::Timeout => PlanStatus::Timeout,
         };
         plan.solver.attempts.push(Attempt {
             initial_guess: guess,
@@ -302,7 +338,15 @@ pub fn plan(scenario: &Scenario, seed: u64) -> Plan {
             iterations: rep.iterations,
             status: plan.status,
         });
-        plan.message = (plan.status != PlanStatus::Success).then(|| match plan.status {
+        plan.message = (plan.status != PlanStatus::Success || rep.status == SolverStatus::Timeout).then(|| match plan.status {
+            PlanStatus::Success => format!(
+                "time limit of {limit} s reached after {} iterations: this is the best verified iterate so far (safe, not optimal)",
+                rep.iterations
+            ),
+            PlanStatus::Timeout => format!(
+                "time limit of {limit} s reached after {} iterations without a verified plan (max violation {:.2e})",
+                rep.iterations, rep.max_violation
+            ),
             PlanStatus::Unsafe => format!(
                 "the solver converged but verification failed: min clearance {:.3} m at t = {:.2} s (d_min {}), end error {:.3} m, end speed {:.3} m/s",
                 rv.min_clearance, rv.min_clearance_time, set.d_min, rv.end_position_error, rv.end_speed
@@ -325,6 +369,11 @@ pub fn plan(scenario: &Scenario, seed: u64) -> Plan {
         })
         .fold(f64::INFINITY, f64::min);
     plan.verification = report;
+    if plan.status == PlanStatus::Timeout {
+        // Out of time without a verified plan: nothing unverified is handed out to be flown.
+        plan.controls.clear();
+        plan.states.clear();
+    }
     plan.timings.total = t0.elapsed().as_secs_f64();
     tracing::info!(status = ?plan.status, total_s = plan.timings.total, "planned");
     plan

@@ -31,6 +31,12 @@ pub enum RoadmapError {
         /// Which side is disconnected.
         why: Disconnected,
     },
+    /// The time limit ran out while densifying, before a pre-path was found.
+    #[error("time limit reached while densifying the roadmap ({nodes} nodes, no path yet)")]
+    Timeout {
+        /// Nodes in the roadmap when time ran out.
+        nodes: usize,
+    },
 }
 
 /// The outcome of the roadmap stage: the pre-path, the refined path, and what it cost.
@@ -54,6 +60,15 @@ pub struct PathResult {
 /// densifying (doubling the nodes, up to `max_nodes_factor × prm_nodes`) while no path exists.
 /// The roadmap is returned too, for display or further queries.
 pub fn find_path(scenario: &Scenario, seed: u64) -> (Roadmap, Result<PathResult, RoadmapError>) {
+    find_path_until(scenario, seed, None)
+}
+
+/// [`find_path`], giving up densifying once `deadline` has passed.
+pub fn find_path_until(
+    scenario: &Scenario,
+    seed: u64,
+    deadline: Option<Instant>,
+) -> (Roadmap, Result<PathResult, RoadmapError>) {
     let set = &scenario.settings;
     let t0 = Instant::now();
     let mut map = Roadmap::build(
@@ -66,7 +81,8 @@ pub fn find_path(scenario: &Scenario, seed: u64) -> (Roadmap, Result<PathResult,
         seed,
     );
     let mut build_s = t0.elapsed().as_secs_f64();
-    let result = query_densifying(scenario, &mut map, Vec3::from(set.start), Vec3::from(set.goal), &mut build_s);
+    let result =
+        query_densifying_until(scenario, &mut map, Vec3::from(set.start), Vec3::from(set.goal), &mut build_s, deadline);
     (map, result)
 }
 
@@ -77,6 +93,18 @@ pub fn query_densifying(
     start: Vec3,
     goal: Vec3,
     build_s: &mut f64,
+) -> Result<PathResult, RoadmapError> {
+    query_densifying_until(scenario, map, start, goal, build_s, None)
+}
+
+/// [`query_densifying`], densifying no further once `deadline` has passed.
+pub fn query_densifying_until(
+    scenario: &Scenario,
+    map: &mut Roadmap,
+    start: Vec3,
+    goal: Vec3,
+    build_s: &mut f64,
+    deadline: Option<Instant>,
 ) -> Result<PathResult, RoadmapError> {
     let set = &scenario.settings;
     let env = &scenario.env;
@@ -108,6 +136,9 @@ pub fn query_densifying(
                 });
             }
             Err(why) => {
+                if deadline.is_some_and(|d| Instant::now() >= d) {
+                    return Err(RoadmapError::Timeout { nodes: map.nodes().len() });
+                }
                 let t = Instant::now();
                 let _span = tracing::info_span!("densify", round = rounds + 1, nodes = map.nodes().len()).entered();
                 tracing::info!(

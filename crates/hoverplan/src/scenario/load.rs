@@ -200,6 +200,11 @@ fn validate_settings(s: &ScenarioSettings, src: &str) -> Result<(), ScenarioErro
     if !(s.final_time.is_finite() && s.final_time > 0.0) {
         return Err(invalid(src, "final_time", s.final_time, "must be a positive number of seconds"));
     }
+    if let Some(t) = s.time_limit {
+        if !(t.is_finite() && t > 0.0) {
+            return Err(invalid(src, "time_limit", t, "must be a positive number of seconds"));
+        }
+    }
     if s.horizon_steps < 2 {
         return Err(invalid(src, "horizon_steps", s.horizon_steps, "N must be at least 2"));
     }

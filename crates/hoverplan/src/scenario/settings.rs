@@ -1,6 +1,6 @@
 //! The scenario file's schema. Its keys are a public contract: `mesh`, `bounds_min`,
 //! `bounds_max`, `start`, `goal`, `d_min`, `prm_nodes`, `horizon_steps`, `final_time`, optional
-//! `seed` and `name`, and the optional sections `[vehicle]`, `[integrator]`, `[roadmap]` and
+//! `seed`, `name` and `time_limit`, and the optional sections `[vehicle]`, `[integrator]`, `[roadmap]` and
 //! `[solver]`.
 
 use crate::model::{IntegratorSettings, VehicleParams};
@@ -37,6 +37,10 @@ pub struct ScenarioSettings {
     /// Seed of every random choice.
     #[serde(default)]
     pub seed: u64,
+    /// Wall-clock budget for planning (roadmap through verification), s. When it runs out the
+    /// planner returns the best verified plan found so far, or status `timeout`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub time_limit: Option<f64>,
     /// Vehicle parameters (the paper's by default).
     #[serde(default)]
     pub vehicle: VehicleParams,

@@ -5,3 +5,4 @@ mod loaders;
 mod nlp;
 mod roadmap;
 mod scenarios;
+mod time_limit;

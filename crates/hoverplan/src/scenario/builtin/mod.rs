@@ -48,6 +48,7 @@ fn settings(
         horizon_steps: n,
         final_time: tf,
         seed: 0,
+        time_limit: None,
         vehicle: Default::default(),
         integrator: Default::default(),
         roadmap: Default::default(),
