@@ -125,6 +125,12 @@ pub struct PlanArgs {
     /// with a verified plan, found by bisection; plan.json's final_time is that tf.
     #[arg(long, value_enum, default_value_t = ObjectiveArg::Effort)]
     pub objective: ObjectiveArg,
+    /// Many queries on one world: a CSV with header `sx,sy,sz,gx,gy,gz` and an optional `seed`
+    /// column. The environment and one roadmap per seed are built once; queries are planned in
+    /// parallel and written to --out as JSON lines (one plan.json object per query, in input
+    /// order). Exit 0 when every query succeeded, 1 otherwise.
+    #[arg(long, value_name = "CSV")]
+    pub queries: Option<PathBuf>,
 }
 
 /// Options shared by `plan` and `bench`.

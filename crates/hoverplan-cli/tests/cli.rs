@@ -444,3 +444,33 @@ fn time_limit_gives_timeout_without_controls_and_rejects_a_bad_value() {
         assert!(stderr(&o).contains("--time-limit"), "{}", stderr(&o));
     }
 }
+
+#[test]
+fn queries_csv_gives_one_json_line_per_query_in_order() {
+    let dir = tempfile::tempdir().unwrap();
+    let (csv, out) = (dir.path().join("q.csv"), dir.path().join("plans.jsonl"));
+    std::fs::write(&csv, "sx,sy,sz,gx,gy,gz,seed\n2,2,1.5,14,2,1.5,\n\n8,5,1.5,14,2,1.5,\n2,8,2,14,8,1,4\n").unwrap();
+    let o = hoverplan(&["plan", "simple", "--queries", csv.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1), "one query is invalid: {}", stdout(&o));
+    assert!(stdout(&o).contains("2 of 3 queries succeeded") && stdout(&o).contains("line 4"), "{}", stdout(&o));
+    let lines: Vec<serde_json::Value> =
+        std::fs::read_to_string(&out).unwrap().lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    let statuses: Vec<&str> = lines.iter().map(|l| l["status"].as_str().unwrap()).collect();
+    assert_eq!(statuses, ["success", "invalid", "success"]);
+    assert_eq!(lines[2]["seed"], 4);
+    assert_eq!(lines[2]["scenario"]["start"], serde_json::json!([2.0, 8.0, 2.0]));
+    assert_eq!(lines[0]["format"], "hoverplan.plan/1");
+    // Bad files: exit 2 naming the line and column, and no output.
+    for (text, needle) in [
+        ("sx,sy,sz,gx,gy\n1,2,3,4,5\n", "no column \"gz\""),
+        ("sx,sy,sz,gx,gy,gz\n1,2,x,4,5,6\n", "line 2: sz = \"x\""),
+        ("sx,sy,sz,gx,gy,gz\n1,2,3,4,5\n", "line 2: 5 fields"),
+    ] {
+        std::fs::write(&csv, text).unwrap();
+        let never = dir.path().join("never.jsonl");
+        let o = hoverplan(&["plan", "simple", "--queries", csv.to_str().unwrap(), "--out", never.to_str().unwrap()]);
+        assert_eq!(o.status.code(), Some(2));
+        assert!(stderr(&o).contains(needle), "{}", stderr(&o));
+        assert!(!never.exists());
+    }
+}

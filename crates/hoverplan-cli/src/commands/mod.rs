@@ -4,6 +4,7 @@ mod bench;
 mod ompl_log;
 mod plan;
 mod plot;
+mod queries;
 mod roadmap;
 mod scenario;
 mod verify;

@@ -40,6 +40,9 @@ pub fn run(args: PlanArgs, v: super::Verbosity) -> anyhow::Result<ExitCode> {
     let mut s = Scenario::resolve(&args.scenario)?;
     let load_s = t.elapsed().as_secs_f64();
     apply_overrides(&mut s, &args.flags)?;
+    if let Some(q) = &args.queries {
+        return super::queries::run(&s, q, &args, load_s);
+    }
     let seed = args.seed.unwrap_or(s.settings.seed);
     let tf0 = s.settings.final_time;
     let (p, s, probes) = match args.objective {

@@ -1,7 +1,7 @@
 //! plan.json (format "hoverplan.plan/1", a public contract) and the 10 ms trajectory CSV.
 
 use super::Plan;
-use crate::scenario::Scenario;
+use crate::scenario::{Scenario, ScenarioSettings};
 use crate::verify::dense_rollout;
 use serde_json::{json, Value};
 use std::io::Write;
@@ -21,7 +21,13 @@ fn num(v: f64) -> Value {
 
 /// The plan.json document. `load_s` is the time spent reading the mesh and building its BVH.
 pub fn plan_json(scenario: &Scenario, plan: &Plan, load_s: f64) -> Value {
-    let set = &scenario.settings;
+    plan_json_in(scenario, &scenario.settings, plan, load_s)
+}
+
+/// [`plan_json`] for a plan made with `set` in place of the scenario's settings (a batch query:
+/// its own start and goal). A plan without a roadmap sketch (batch plans share theirs) has
+/// `"roadmap": null`.
+pub fn plan_json_in(scenario: &Scenario, set: &ScenarioSettings, plan: &Plan, load_s: f64) -> Value {
     let t = &plan.timings;
     let v = plan.verification.as_ref();
     json!({
@@ -67,7 +73,7 @@ pub fn plan_json(scenario: &Scenario, plan: &Plan, load_s: f64) -> Value {
         "states": plan.states,
         "prepath": pts(&plan.prepath),
         "refined_path": pts(&plan.refined),
-        "roadmap": plan.roadmap,
+        "roadmap": if plan.roadmap.nodes.is_empty() { Value::Null } else { json!(plan.roadmap) },
         "min_clearance": {
             "knot_chords": num(plan.min_clearance_knot_chords),
             "flown": v.map(|v| num(v.min_clearance)).unwrap_or(Value::Null),

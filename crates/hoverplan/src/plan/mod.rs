@@ -1,20 +1,23 @@
 //! The pipeline: scenario → roadmap → pre-path → refined path → initial guess → NLP → verified
 //! plan.
 
+mod batch;
 mod export;
 mod guess;
 mod min_time;
 
-pub use export::{plan_json, write_csv};
+pub use batch::{Batch, Query};
+pub use export::{plan_json, plan_json_in, write_csv};
 pub use guess::{arc_length_guess, tracking_guess};
 pub use min_time::{min_time, Probe};
 
+use crate::env::Environment;
 use crate::env::Vec3;
 use crate::model::{hover_state, Control, State};
 use crate::nlp::qp::ClarabelQp;
 use crate::nlp::{self, InitialGuess, SolverStatus, Transcription};
 use crate::roadmap::{find_path_until, EdgeStatus, Roadmap, RoadmapError};
-use crate::scenario::Scenario;
+use crate::scenario::{Scenario, ScenarioSettings};
 use crate::verify::{self, VerifyReport};
 use serde::Serialize;
 use std::time::{Duration, Instant};
@@ -35,6 +38,8 @@ pub enum PlanStatus {
     Unsafe,
     /// The time limit ran out before a verified plan was found.
     Timeout,
+    /// The query itself is unusable (a batch query outside the box or too close to the mesh).
+    Invalid,
 }
 
 /// Wall-clock seconds per stage.
@@ -163,7 +168,16 @@ pub fn transcription_with<'a>(
     refined: &[Vec3],
     guess: InitialGuess,
 ) -> (Transcription<'a>, Vec<f64>) {
-    let set = &scenario.settings;
+    transcription_in(&scenario.settings, &scenario.env, refined, guess)
+}
+
+/// [`transcription_with`] on settings and an environment given apart.
+pub fn transcription_in<'a>(
+    set: &'a ScenarioSettings,
+    env: &'a Environment,
+    refined: &[Vec3],
+    guess: InitialGuess,
+) -> (Transcription<'a>, Vec<f64>) {
     let p = &set.vehicle;
     let n = set.horizon_steps;
     let h = set.final_time / n as f64;
@@ -184,7 +198,7 @@ pub fn transcription_with<'a>(
         .collect();
     let tr = Transcription {
         params: p,
-        env: &scenario.env,
+        env,
         n,
         h,
         substeps,
@@ -201,19 +215,18 @@ pub fn transcription_with<'a>(
     (tr, x0)
 }
 
-/// Plans the scenario with `seed`.
-pub fn plan(scenario: &Scenario, seed: u64) -> Plan {
-    let _span = tracing::info_span!("plan", scenario = %scenario.name, seed).entered();
-    let t0 = Instant::now();
-    let set = &scenario.settings;
-    // The solver stops this much before the deadline, leaving time to verify what it has: a
-    // verification takes tens of milliseconds on the built-ins (see `bench`).
-    let solve_deadline = set.time_limit.map(|t| t0 + Duration::from_secs_f64(t - (0.15 * t).clamp(0.005, 0.2)));
-    let p = &set.vehicle;
+/// When the solver must stop for a plan started at `t0`: 15 % of the time limit (5 to 200 ms)
+/// before it, leaving time to verify what it has (a verification takes tens of milliseconds on
+/// the built-ins; see `bench`).
+pub(crate) fn solve_deadline(set: &ScenarioSettings, t0: Instant) -> Option<Instant> {
+    set.time_limit.map(|t| t0 + Duration::from_secs_f64(t - (0.15 * t).clamp(0.005, 0.2)))
+}
+
+/// A plan with nothing done yet: status `no_path`, the knot times, the configured guess.
+pub(crate) fn empty_plan(set: &ScenarioSettings, seed: u64) -> Plan {
     let n = set.horizon_steps;
     let h = set.final_time / n as f64;
-    let y0 = hover_state(p, set.start, 0.0);
-    let mut plan = Plan {
+    Plan {
         status: PlanStatus::NoPath,
         seed,
         times: (0..=n).map(|i| i as f64 * h).collect(),
@@ -240,10 +253,36 @@ pub fn plan(scenario: &Scenario, seed: u64) -> Plan {
         min_clearance_knot_chords: f64::NAN,
         verification: None,
         message: None,
-    };
+    }
+}
+
+/// Plans the scenario with `seed`.
+pub fn plan(scenario: &Scenario, seed: u64) -> Plan {
+    let _span = tracing::info_span!("plan", scenario = %scenario.name, seed).entered();
+    let t0 = Instant::now();
+    let set = &scenario.settings;
+    let solve_deadline = solve_deadline(set, t0);
+    let mut plan = empty_plan(set, seed);
     let (map, path) = tracing::info_span!("roadmap").in_scope(|| find_path_until(scenario, seed, solve_deadline));
     plan.roadmap = RoadmapSketch::of(&map);
     drop(map);
+    solve_path(set, &scenario.env, plan, t0, solve_deadline, path)
+}
+
+/// The rest of the pipeline after the roadmap: initial guesses, NLP, verification. `plan` holds
+/// the seed, the roadmap sketch and the defaults; `t0` is when planning started.
+pub(crate) fn solve_path(
+    set: &ScenarioSettings,
+    env: &Environment,
+    mut plan: Plan,
+    t0: Instant,
+    solve_deadline: Option<Instant>,
+    path: Result<crate::roadmap::PathResult, RoadmapError>,
+) -> Plan {
+    let p = &set.vehicle;
+    let n = set.horizon_steps;
+    let h = set.final_time / n as f64;
+    let y0 = hover_state(p, set.start, 0.0);
     let path = match path {
         Ok(r) => r,
         Err(e) => {
@@ -281,7 +320,7 @@ pub fn plan(scenario: &Scenario, seed: u64) -> Plan {
             break;
         }
         let t = Instant::now();
-        let (tr, x0) = transcription_with(scenario, &path.refined, guess);
+        let (tr, x0) = transcription_in(set, env, &path.refined, guess);
         let rep = nlp::solve_until(&tr, &x0, &set.solver, &mut ClarabelQp, solve_deadline);
         tracing::info!(guess = ?guess, status = ?rep.status, iterations = rep.iterations, objective = rep.objective, "nlp solved");
         plan.timings.nlp += t.elapsed().as_secs_f64();
@@ -320,7 +359,7 @@ pub fn plan(scenario: &Scenario, seed: u64) -> Plan {
         }
         let t = Instant::now();
         let (rv, _) = tracing::info_span!("verify")
-            .in_scope(|| verify::verify(&scenario.env, p, &y0, &plan.controls, h, set.goal, set.d_min));
+            .in_scope(|| verify::verify(env, p, &y0, &plan.controls, h, set.goal, set.d_min));
         tracing::info!(safe = rv.safe, min_clearance = rv.min_clearance, "verified");
         plan.timings.verify += t.elapsed().as_secs_f64();
         plan.status = match rep.status {
@@ -362,10 +401,7 @@ pub fn plan(scenario: &Scenario, seed: u64) -> Plan {
         .states
         .windows(2)
         .map(|w| {
-            scenario
-                .env
-                .segment_clearance(Vec3::new(w[0][0], w[0][1], w[0][2]), Vec3::new(w[1][0], w[1][1], w[1][2]))
-                .distance
+            env.segment_clearance(Vec3::new(w[0][0], w[0][1], w[0][2]), Vec3::new(w[1][0], w[1][1], w[1][2])).distance
         })
         .fold(f64::INFINITY, f64::min);
     plan.verification = report;

@@ -45,6 +45,31 @@ pub struct Edge {
     status: AtomicU8,
 }
 
+impl Clone for Roadmap {
+    fn clone(&self) -> Self {
+        // The kNN index has no Clone; it is rebuilt from the same nodes (deterministically).
+        let pts: Vec<[f64; 3]> = self.nodes.iter().map(|p| p.to_array()).collect();
+        Roadmap {
+            nodes: self.nodes.clone(),
+            tree: self.tree.as_ref().and_then(|_| ImmutableKdTree::new_from_slice(&pts).ok()),
+            edges: self.edges.clone(),
+            adjacency: self.adjacency.clone(),
+            settings: self.settings.clone(),
+            d_min: self.d_min,
+            bounds: self.bounds,
+            region: self.region,
+            rng: self.rng.clone(),
+            draws: self.draws,
+        }
+    }
+}
+
+impl Clone for Edge {
+    fn clone(&self) -> Self {
+        Edge::new(self.a.0, self.b.0, self.length, self.status.load(Ordering::Relaxed))
+    }
+}
+
 impl Edge {
     fn new(a: u32, b: u32, length: f64, status: u8) -> Self {
         Edge { a: NodeId(a), b: NodeId(b), length, status: AtomicU8::new(status) }
@@ -74,7 +99,8 @@ impl Edge {
 }
 
 /// A probabilistic roadmap over one environment. Keep it to answer further queries without
-/// rebuilding; [`Roadmap::densify`] adds nodes when a query fails.
+/// rebuilding; [`Roadmap::densify`] adds nodes when a query fails. A clone carries the edge
+/// statuses checked so far and continues the same sample stream.
 pub struct Roadmap {
     nodes: Vec<Vec3>,
     /// kNN index over `nodes`, rebuilt whenever nodes are added.

@@ -13,8 +13,8 @@ pub use graph::{Disconnected, Edge, EdgeStatus, NodeId, PrePath, Roadmap};
 pub use refine::{path_length, refine, subdivide};
 pub use settings::{EdgeChecking, RoadmapSettings};
 
-use crate::env::Vec3;
-use crate::scenario::Scenario;
+use crate::env::{Environment, Vec3};
+use crate::scenario::{Scenario, ScenarioSettings};
 use std::time::Instant;
 use thiserror::Error;
 
@@ -106,8 +106,20 @@ pub fn query_densifying_until(
     build_s: &mut f64,
     deadline: Option<Instant>,
 ) -> Result<PathResult, RoadmapError> {
-    let set = &scenario.settings;
-    let env = &scenario.env;
+    query_densifying_in(&scenario.settings, &scenario.env, map, start, goal, build_s, deadline)
+}
+
+/// [`query_densifying_until`] on an environment and settings given apart (a batch of queries
+/// shares one environment).
+pub fn query_densifying_in(
+    set: &ScenarioSettings,
+    env: &Environment,
+    map: &mut Roadmap,
+    start: Vec3,
+    goal: Vec3,
+    build_s: &mut f64,
+    deadline: Option<Instant>,
+) -> Result<PathResult, RoadmapError> {
     if set.roadmap.same_region_only && !env.same_region(start, goal) {
         return Err(RoadmapError::NoPath {
             nodes: map.nodes().len(),

@@ -105,24 +105,8 @@ impl Scenario {
         mesh_source: PathBuf,
         source_name: &str,
     ) -> Result<Self, ScenarioError> {
-        let source_name = source_name.to_string();
-        validate_settings(&settings, &source_name)?;
-        let s = Scenario { settings, env, name, mesh_source };
-        for (field, p) in [("start", s.settings.start), ("goal", s.settings.goal)] {
-            let c = s.env.point_clearance(Vec3::from(p));
-            if c < s.settings.d_min {
-                return Err(ScenarioError::Invalid {
-                    source_name,
-                    field: field.into(),
-                    value: fmt_point(p),
-                    reason: format!(
-                        "{c:.3} m from the mesh, closer than d_min = {} m; move it into free space or lower d_min",
-                        s.settings.d_min
-                    ),
-                });
-            }
-        }
-        Ok(s)
+        validate_against(&settings, &env, source_name)?;
+        Ok(Scenario { settings, env, name, mesh_source })
     }
 
     /// Clearance of the start position, m.
@@ -167,6 +151,30 @@ fn invalid(source: &str, field: &str, value: impl std::fmt::Display, reason: imp
 }
 
 /// The checks that need no mesh: finiteness, signs, the box, start and goal inside it.
+/// Validates `s` and checks its start and goal against `env` (clear by at least d_min).
+pub(crate) fn validate_against(
+    s: &ScenarioSettings,
+    env: &Environment,
+    source_name: &str,
+) -> Result<(), ScenarioError> {
+    validate_settings(s, source_name)?;
+    for (field, p) in [("start", s.start), ("goal", s.goal)] {
+        let c = env.point_clearance(Vec3::from(p));
+        if c < s.d_min {
+            return Err(ScenarioError::Invalid {
+                source_name: source_name.to_string(),
+                field: field.into(),
+                value: fmt_point(p),
+                reason: format!(
+                    "{c:.3} m from the mesh, closer than d_min = {} m; move it into free space or lower d_min",
+                    s.d_min
+                ),
+            });
+        }
+    }
+    Ok(())
+}
+
 fn validate_settings(s: &ScenarioSettings, src: &str) -> Result<(), ScenarioError> {
     for (field, p) in [("bounds_min", s.bounds_min), ("bounds_max", s.bounds_max), ("start", s.start), ("goal", s.goal)]
     {

@@ -7,5 +7,6 @@ mod load;
 mod settings;
 
 pub use error::ScenarioError;
+pub(crate) use load::validate_against;
 pub use load::{fmt_point, Scenario};
 pub use settings::ScenarioSettings;

@@ -1,5 +1,6 @@
 //! Integration tests of the hoverplan library, in one binary.
 
+mod batch;
 mod fuzz_replay;
 mod loaders;
 mod nlp;

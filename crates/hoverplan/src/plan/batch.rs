@@ -1,0 +1,111 @@
+//! Many start/goal queries on one world: the environment and one roadmap per seed are built
+//! once and shared read-only (`Send + Sync`) by queries planned in parallel. Each query is
+//! deterministic given its seed: its answer does not depend on the other queries, their order or
+//! the thread count (a lazy roadmap's cached edge checks are pure functions of the geometry, and
+//! a query that must densify does so on its own copy).
+
+use super::{empty_plan, solve_deadline, solve_path, Plan, PlanStatus, RoadmapSketch};
+use crate::env::Vec3;
+use crate::roadmap::{query_densifying_in, refine, PathResult, Roadmap};
+use crate::scenario::{validate_against, Scenario};
+use rayon::prelude::*;
+use std::collections::BTreeMap;
+use std::time::Instant;
+
+/// One query of a batch.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Query {
+    /// Start hover position.
+    pub start: [f64; 3],
+    /// Goal hover position.
+    pub goal: [f64; 3],
+    /// Seed of the roadmap it is answered on (default: the scenario's).
+    pub seed: Option<u64>,
+}
+
+/// What a batch shares, and how long building it took.
+pub struct Batch<'a> {
+    scenario: &'a Scenario,
+    roadmaps: BTreeMap<u64, Roadmap>,
+    /// Seconds spent building the roadmaps.
+    pub build_s: f64,
+}
+
+impl<'a> Batch<'a> {
+    /// Builds one roadmap for each seed the queries use (sampled as for the scenario's own start,
+    /// so the same-region rule of closed meshes refers to the scenario's start).
+    pub fn new(scenario: &'a Scenario, queries: &[Query]) -> Self {
+        let t = Instant::now();
+        let set = &scenario.settings;
+        let mut roadmaps = BTreeMap::new();
+        for seed in queries.iter().map(|q| q.seed.unwrap_or(set.seed)) {
+            roadmaps.entry(seed).or_insert_with(|| {
+                Roadmap::build(
+                    &scenario.env,
+                    (set.bounds_min, set.bounds_max),
+                    Some(Vec3::from(set.start)),
+                    set.d_min,
+                    set.prm_nodes,
+                    &set.roadmap,
+                    seed,
+                )
+            });
+        }
+        Batch { scenario, roadmaps, build_s: t.elapsed().as_secs_f64() }
+    }
+
+    /// Plans every query, in parallel, returned in input order. A bad query (outside the box,
+    /// too close to the mesh, not finite) gets status `invalid` with the reason; the others go
+    /// on.
+    pub fn plan_all(&self, queries: &[Query]) -> Vec<Plan> {
+        queries.par_iter().map(|q| self.plan_one(q)).collect()
+    }
+
+    /// Plans one query on the shared roadmap of its seed.
+    pub fn plan_one(&self, q: &Query) -> Plan {
+        let t0 = Instant::now();
+        let mut set = self.scenario.settings.clone();
+        set.start = q.start;
+        set.goal = q.goal;
+        let seed = q.seed.unwrap_or(self.scenario.settings.seed);
+        let mut plan = empty_plan(&set, seed);
+        let env = &self.scenario.env;
+        if let Err(e) = validate_against(&set, env, "query") {
+            plan.status = PlanStatus::Invalid;
+            plan.message = Some(e.to_string());
+            return plan;
+        }
+        let Some(shared) = self.roadmaps.get(&seed) else {
+            plan.status = PlanStatus::Invalid;
+            plan.message = Some(format!("seed {seed}: no roadmap was built for it (not among the batch's queries)"));
+            return plan;
+        };
+        let deadline = solve_deadline(&set, t0);
+        let (start, goal) = (Vec3::from(q.start), Vec3::from(q.goal));
+        // The shared roadmap first; a private copy is densified only if it has no path.
+        let t = Instant::now();
+        let separated = set.roadmap.same_region_only && !env.same_region(start, goal);
+        let first = if separated { None } else { shared.query(env, start, goal).ok() };
+        let query_s = t.elapsed().as_secs_f64();
+        let path = match first {
+            Some(prepath) => {
+                let t = Instant::now();
+                let refined = refine(env, &prepath.points, set.d_min, set.roadmap.d_incr(set.d_min));
+                Ok(PathResult {
+                    prepath,
+                    refined,
+                    build_s: 0.0,
+                    query_s,
+                    refine_s: t.elapsed().as_secs_f64(),
+                    densify_rounds: 0,
+                })
+            }
+            None => {
+                let mut build_s = 0.0;
+                query_densifying_in(&set, env, &mut shared.clone(), start, goal, &mut build_s, deadline)
+            }
+        };
+        plan.roadmap = RoadmapSketch::default();
+        solve_path(&set, env, plan, t0, deadline, path)
+    }
+}
