@@ -222,12 +222,39 @@ pub enum ScenarioCommand {
         #[arg(long, value_enum, default_value_t = MeshFormatArg::Obj)]
         format: MeshFormatArg,
     },
+    /// Generate a large world for scale tests: `<dir>/<kind>-<N>.<format>` and
+    /// `<dir>/<kind>-<N>.toml` with about N triangles, deterministic given the seed.
+    Generate {
+        /// `cave` (CAVE's tube, tessellated finer) or `city` (streets between buildings).
+        #[arg(long, value_enum)]
+        kind: WorldKindArg,
+        /// About how many triangles.
+        #[arg(long)]
+        triangles: usize,
+        /// Seed of the world's random shapes (also the scenario's seed).
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Mesh format.
+        #[arg(long, value_enum, default_value_t = MeshFormatArg::Obj)]
+        format: MeshFormatArg,
+        /// The directory to write to (created if missing).
+        dir: PathBuf,
+    },
     /// Load a scenario the way the planner will and report whether it is usable (exit 0) or not
     /// (exit 2, with the reason).
     Check {
         /// A built-in name or a .toml/.json scenario file.
         scenario: String,
     },
+}
+
+/// Generated world kinds.
+#[derive(Debug, Clone, Copy, ValueEnum)]
+pub enum WorldKindArg {
+    /// A closed tube, as CAVE.
+    Cave,
+    /// Streets between buildings.
+    City,
 }
 
 /// Mesh file formats for export.

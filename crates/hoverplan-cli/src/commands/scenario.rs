@@ -1,23 +1,42 @@
 //! `hoverplan scenario list | export | check`.
 
-use crate::args::{MeshFormatArg, ScenarioCommand};
+use crate::args::{MeshFormatArg, ScenarioCommand, WorldKindArg};
 use hoverplan::env::MeshFormat;
-use hoverplan::scenario::{builtin, fmt_point, Scenario};
+use hoverplan::scenario::{builtin, fmt_point, write_scenario, Scenario};
 use std::process::ExitCode;
+
+fn mesh_format(f: MeshFormatArg) -> MeshFormat {
+    match f {
+        MeshFormatArg::Obj => MeshFormat::Obj,
+        MeshFormatArg::Stl => MeshFormat::Stl,
+        MeshFormatArg::Ply => MeshFormat::Ply,
+    }
+}
 
 pub fn run(cmd: ScenarioCommand) -> anyhow::Result<ExitCode> {
     match cmd {
         ScenarioCommand::List => list(),
         ScenarioCommand::Export { name, dir, format } => {
             let s = Scenario::resolve(&name)?;
-            let format = match format {
-                MeshFormatArg::Obj => MeshFormat::Obj,
-                MeshFormatArg::Stl => MeshFormat::Stl,
-                MeshFormatArg::Ply => MeshFormat::Ply,
-            };
-            let (mesh, toml) =
-                s.export(&dir, format).map_err(|e| anyhow::anyhow!("cannot write to {}: {e}", dir.display()))?;
+            let (mesh, toml) = s
+                .export(&dir, mesh_format(format))
+                .map_err(|e| anyhow::anyhow!("cannot write to {}: {e}", dir.display()))?;
             println!("wrote {} and {}", mesh.display(), toml.display());
+            Ok(ExitCode::SUCCESS)
+        }
+        ScenarioCommand::Generate { kind, triangles, seed, format, dir } => {
+            if triangles < 100 {
+                anyhow::bail!("--triangles {triangles}: a generated world needs at least 100 triangles");
+            }
+            let kind = match kind {
+                WorldKindArg::Cave => builtin::WorldKind::Cave,
+                WorldKindArg::City => builtin::WorldKind::City,
+            };
+            let (settings, soup) = builtin::generate_world(kind, triangles, seed);
+            let name = settings.name.clone().unwrap_or_default();
+            let (mesh, toml) = write_scenario(&settings, &soup, &name, &dir, mesh_format(format))
+                .map_err(|e| anyhow::anyhow!("cannot write to {}: {e}", dir.display()))?;
+            println!("wrote {} ({} triangles) and {}", mesh.display(), soup.triangles.len(), toml.display());
             Ok(ExitCode::SUCCESS)
         }
         ScenarioCommand::Check { scenario } => {

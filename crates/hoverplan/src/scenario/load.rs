@@ -122,22 +122,7 @@ impl Scenario {
     /// Writes `<dir>/<name>.<mesh ext>` and `<dir>/<name>.toml`; loading the TOML gives the same
     /// triangles and settings.
     pub fn export(&self, dir: &Path, format: MeshFormat) -> std::io::Result<(PathBuf, PathBuf)> {
-        std::fs::create_dir_all(dir)?;
-        let mesh_name = format!("{}.{}", self.name, format.extension());
-        let mesh_path = dir.join(&mesh_name);
-        let soup = self.env.to_soup();
-        match format {
-            MeshFormat::Obj => crate::env::write_obj(&soup, &mesh_path)?,
-            MeshFormat::Stl => crate::env::write_stl(&soup, &mesh_path)?,
-            MeshFormat::Ply => crate::env::write_ply(&soup, &mesh_path)?,
-        }
-        let mut settings = self.settings.clone();
-        settings.mesh = PathBuf::from(mesh_name);
-        settings.name = Some(self.name.clone());
-        let toml = toml::to_string(&settings).map_err(std::io::Error::other)?;
-        let toml_path = dir.join(format!("{}.toml", self.name));
-        crate::atomic::write_atomic(&toml_path, toml.as_bytes())?;
-        Ok((mesh_path, toml_path))
+        write_scenario(&self.settings, &self.env.to_soup(), &self.name, dir, format)
     }
 }
 
@@ -151,6 +136,32 @@ fn invalid(source: &str, field: &str, value: impl std::fmt::Display, reason: imp
 }
 
 /// The checks that need no mesh: finiteness, signs, the box, start and goal inside it.
+/// Writes `<dir>/<name>.<format>` and `<dir>/<name>.toml` (naming that mesh), atomically;
+/// returns both paths.
+pub fn write_scenario(
+    settings: &ScenarioSettings,
+    soup: &crate::env::TriangleSoup,
+    name: &str,
+    dir: &Path,
+    format: MeshFormat,
+) -> std::io::Result<(PathBuf, PathBuf)> {
+    std::fs::create_dir_all(dir)?;
+    let mesh_name = format!("{name}.{}", format.extension());
+    let mesh_path = dir.join(&mesh_name);
+    match format {
+        MeshFormat::Obj => crate::env::write_obj(soup, &mesh_path)?,
+        MeshFormat::Stl => crate::env::write_stl(soup, &mesh_path)?,
+        MeshFormat::Ply => crate::env::write_ply(soup, &mesh_path)?,
+    }
+    let mut settings = settings.clone();
+    settings.mesh = PathBuf::from(mesh_name);
+    settings.name = Some(name.to_string());
+    let toml = toml::to_string(&settings).map_err(std::io::Error::other)?;
+    let toml_path = dir.join(format!("{name}.toml"));
+    crate::atomic::write_atomic(&toml_path, toml.as_bytes())?;
+    Ok((mesh_path, toml_path))
+}
+
 /// Validates `s` and checks its start and goal against `env` (clear by at least d_min).
 pub(crate) fn validate_against(
     s: &ScenarioSettings,

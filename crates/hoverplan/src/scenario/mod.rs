@@ -8,5 +8,5 @@ mod settings;
 
 pub use error::ScenarioError;
 pub(crate) use load::validate_against;
-pub use load::{fmt_point, Scenario};
+pub use load::{fmt_point, write_scenario, Scenario};
 pub use settings::ScenarioSettings;

@@ -121,3 +121,28 @@ fn the_readme_scenario_example_parses_with_its_documented_defaults() {
     assert_eq!(s.integrator, defaults.integrator);
     assert!((s.vehicle.thrust_max - defaults.vehicle.thrust_max).abs() < 1e-9);
 }
+
+#[test]
+fn generated_worlds_have_about_the_requested_triangles_and_load_as_scenarios() {
+    use hoverplan::scenario::builtin::{generate_world, WorldKind};
+    let dir = tempfile::tempdir().unwrap();
+    for (kind, n) in [(WorldKind::City, 5000), (WorldKind::Cave, 5000), (WorldKind::City, 20000)] {
+        let (settings, soup) = generate_world(kind, n, 3);
+        let got = soup.triangles.len() as f64;
+        assert!((got - n as f64).abs() <= 0.05 * n as f64, "{kind:?} {n}: {got} triangles");
+        let name = settings.name.clone().unwrap();
+        assert_eq!(name, format!("{}-{n}", kind.name()));
+        let (_, toml) =
+            hoverplan::scenario::write_scenario(&settings, &soup, &name, dir.path(), MeshFormat::Ply).unwrap();
+        // Loads back through the ordinary path: start and goal valid, straight line blocked.
+        let s = Scenario::from_file(&toml).unwrap();
+        let (a, b) = (s.settings.start.into(), s.settings.goal.into());
+        assert!(!s.env.line_of_sight(a, b, s.settings.d_min), "{kind:?}: the straight line is free");
+        if kind == WorldKind::Cave {
+            assert!(s.env.stats().closed, "the generated cave is closed");
+        }
+        // Deterministic given the seed; another seed gives another world.
+        assert_eq!(generate_world(kind, n, 3).1.vertices, soup.vertices);
+        assert_ne!(generate_world(kind, n, 4).1.vertices, soup.vertices);
+    }
+}

@@ -3,6 +3,9 @@
 //! In each, start and goal are in free space and the straight line between them is blocked.
 
 mod builder;
+mod generated;
+
+pub use generated::{generate_world, WorldKind};
 
 use super::ScenarioSettings;
 use crate::env::TriangleSoup;
@@ -121,14 +124,21 @@ fn cave_centre(s: f64) -> [f64; 3] {
 /// CAVE: a closed, irregular tube of radius about 2 m around [`cave_centre`], capped at both ends.
 /// 128 vertices around × 256 rings: 2·128·255 + 2·128 = 65536 triangles.
 fn cave() -> (ScenarioSettings, TriangleSoup) {
-    const AROUND: usize = 128;
-    const RINGS: usize = 256;
+    let soup = cave_tube(128, 256, 0xCA5E);
+    let s =
+        settings("cave", [0.0, -3.0, -3.5], [40.0, 9.0, 3.5], cave_centre(3.0), cave_centre(37.0), 0.3, 250, 10, 40.0);
+    (s, soup)
+}
+
+/// The closed tube of [`cave`] with `around` vertices per ring and `rings` rings
+/// (2·around·(rings − 1) + 2·around triangles); `seed` picks the wall's undulation phases.
+pub(crate) fn cave_tube(around: usize, rings: usize, seed: u64) -> TriangleSoup {
     const LENGTH: f64 = 40.0;
-    let mut rng = ChaCha8Rng::seed_from_u64(0xCA5E);
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let ph: [f64; 4] = std::array::from_fn(|_| rng.random_range(0.0..std::f64::consts::TAU));
     let mut soup = TriangleSoup::default();
-    for k in 0..RINGS {
-        let s = LENGTH * k as f64 / (RINGS - 1) as f64;
+    for k in 0..rings {
+        let s = LENGTH * k as f64 / (rings - 1) as f64;
         let c = cave_centre(s);
         let (ca, cb) = (cave_centre(s - 1e-3), cave_centre(s + 1e-3));
         let t = norm([cb[0] - ca[0], cb[1] - ca[1], cb[2] - ca[2]]);
@@ -136,8 +146,8 @@ fn cave() -> (ScenarioSettings, TriangleSoup) {
         let d = dot(up, t);
         let n = norm([up[0] - d * t[0], up[1] - d * t[1], up[2] - d * t[2]]);
         let b = cross(t, n);
-        for j in 0..AROUND {
-            let a = std::f64::consts::TAU * j as f64 / AROUND as f64;
+        for j in 0..around {
+            let a = std::f64::consts::TAU * j as f64 / around as f64;
             let r = 2.0
                 * (1.0
                     + 0.12 * (3.0 * a + ph[0] + 0.7 * s).sin()
@@ -148,23 +158,21 @@ fn cave() -> (ScenarioSettings, TriangleSoup) {
             soup.vertices.push(std::array::from_fn(|i| c[i] + r * (ca * n[i] + sa * b[i])));
         }
     }
-    let ring = |k: usize, j: usize| (k * AROUND + j % AROUND) as u64;
-    for k in 0..RINGS - 1 {
-        for j in 0..AROUND {
+    let ring = |k: usize, j: usize| (k * around + j % around) as u64;
+    for k in 0..rings - 1 {
+        for j in 0..around {
             soup.triangles.push([ring(k, j), ring(k + 1, j), ring(k + 1, j + 1)]);
             soup.triangles.push([ring(k, j), ring(k + 1, j + 1), ring(k, j + 1)]);
         }
     }
-    for (k, s) in [(0, 0.0), (RINGS - 1, LENGTH)] {
+    for (k, s) in [(0, 0.0), (rings - 1, LENGTH)] {
         soup.vertices.push(cave_centre(s));
         let centre = (soup.vertices.len() - 1) as u64;
-        for j in 0..AROUND {
+        for j in 0..around {
             soup.triangles.push([centre, ring(k, j + 1), ring(k, j)]);
         }
     }
-    let s =
-        settings("cave", [0.0, -3.0, -3.5], [40.0, 9.0, 3.5], cave_centre(3.0), cave_centre(37.0), 0.3, 250, 10, 40.0);
-    (s, soup)
+    soup
 }
 
 fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
