@@ -151,18 +151,38 @@ impl Environment {
 }
 
 /// Whether every edge is used by exactly two triangles (vertices identified by position, since
-/// files often repeat a vertex per face), and the connected component of each triangle.
+/// files often repeat a vertex per face), and the connected component of each triangle (the
+/// smallest triangle index in it). Sort-based and parallel: at millions of triangles hashing
+/// every vertex and edge took longer than building the BVH.
 fn topology(vertices: &[[f64; 3]], triangles: &[[u32; 3]]) -> (bool, Vec<u32>) {
-    use std::collections::HashMap;
-    let mut id: HashMap<[u64; 3], u32> = HashMap::with_capacity(vertices.len());
-    let canon: Vec<u32> = vertices
-        .iter()
-        .map(|v| {
-            let next = id.len() as u32;
-            *id.entry(v.map(|c| (c + 0.0).to_bits())).or_insert(next)
+    use rayon::prelude::*;
+    // Canonical vertex ids: equal positions (−0 and +0 alike) get the same id.
+    let mut keyed: Vec<([u64; 3], u32)> =
+        vertices.par_iter().enumerate().map(|(i, v)| (v.map(|c| (c + 0.0).to_bits()), i as u32)).collect();
+    keyed.par_sort_unstable();
+    let mut canon = vec![0u32; vertices.len()];
+    let mut id = 0u32;
+    for (k, (key, i)) in keyed.iter().enumerate() {
+        if k > 0 && keyed[k - 1].0 != *key {
+            id += 1;
+        }
+        canon[*i as usize] = id;
+    }
+    drop(keyed);
+    // Every edge with the triangle using it, sorted so equal edges are adjacent.
+    let mut edges: Vec<(u64, u32)> = triangles
+        .par_iter()
+        .enumerate()
+        .flat_map_iter(|(ti, t)| {
+            let canon = &canon;
+            (0..3).map(move |k| {
+                let (a, b) = (canon[t[k] as usize] as u64, canon[t[(k + 1) % 3] as usize] as u64);
+                ((a.min(b) << 32) | a.max(b), ti as u32)
+            })
         })
         .collect();
-    // Union-find over triangles sharing an edge.
+    edges.par_sort_unstable();
+    // Union-find over triangles sharing an edge; the root is the smallest index.
     let mut parent: Vec<u32> = (0..triangles.len() as u32).collect();
     fn find(p: &mut [u32], mut x: u32) -> u32 {
         while p[x as usize] != x {
@@ -171,17 +191,14 @@ fn topology(vertices: &[[f64; 3]], triangles: &[[u32; 3]]) -> (bool, Vec<u32>) {
         }
         x
     }
-    let mut edges: HashMap<(u32, u32), (u32, u32)> = HashMap::with_capacity(triangles.len() * 3 / 2);
-    for (ti, t) in triangles.iter().enumerate() {
-        for k in 0..3 {
-            let (a, b) = (canon[t[k] as usize], canon[t[(k + 1) % 3] as usize]);
-            let e = edges.entry((a.min(b), a.max(b))).or_insert((0, ti as u32));
-            e.0 += 1;
-            let (ra, rb) = (find(&mut parent, e.1), find(&mut parent, ti as u32));
+    let mut closed = true;
+    for run in edges.chunk_by(|x, y| x.0 == y.0) {
+        closed &= run.len() == 2;
+        for w in run.windows(2) {
+            let (ra, rb) = (find(&mut parent, w[0].1), find(&mut parent, w[1].1));
             parent[ra.max(rb) as usize] = ra.min(rb);
         }
     }
-    let closed = edges.values().all(|&(c, _)| c == 2);
     let component = (0..triangles.len() as u32).map(|t| find(&mut parent, t)).collect();
     (closed, component)
 }

@@ -16,9 +16,11 @@ pub fn subdivide(path: &[Vec3], d_incr: f64) -> Vec<Vec3> {
     }
     for w in path.windows(2) {
         let pieces = ((w[1] - w[0]).length() / d_incr).ceil().max(1.0) as usize;
-        for k in 1..=pieces {
+        for k in 1..pieces {
             out.push(w[0] + (w[1] - w[0]) * (k as f64 / pieces as f64));
         }
+        // The vertex itself, not w[0] + (w[1] − w[0]) · 1, which can be an ulp off.
+        out.push(w[1]);
     }
     out
 }

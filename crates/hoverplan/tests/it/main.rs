@@ -4,6 +4,7 @@ mod batch;
 mod fuzz_replay;
 mod loaders;
 mod nlp;
+mod properties;
 mod roadmap;
 mod scenarios;
 mod time_limit;
