@@ -45,8 +45,10 @@ pub fn load_mesh(path: &Path) -> Result<TriangleSoup, EnvError> {
     let io = |cause| EnvError::Io { path: path.to_path_buf(), cause };
     let file = std::fs::File::open(path).map_err(io)?;
     match format {
-        // STL is read through a buffer, never held whole.
+        // STL and PLY are streamed through a buffer, never held whole next to the soup.
         MeshFormat::Stl => read_stl(&mut BufReader::new(file), path),
+        MeshFormat::Ply => super::ply::read_ply(&mut BufReader::with_capacity(1 << 16, file))
+            .map_err(|(location, message)| EnvError::Parse { path: path.to_path_buf(), location, message }),
         _ => {
             let bytes = std::fs::read(path).map_err(io)?;
             parse_mesh(&bytes, format, path)

@@ -3,6 +3,7 @@
 //! or byte offset (binary body).
 
 use super::TriangleSoup;
+use std::io::BufRead;
 
 /// A parse failure: an optional location ("line 7", "byte 1032") and a message.
 pub(crate) type PlyError = (Option<String>, String);
@@ -72,22 +73,26 @@ fn at_line(line: usize, msg: impl Into<String>) -> PlyError {
     (Some(format!("line {line}")), msg.into())
 }
 
-/// Parses the header; returns the encoding, the elements, the body's byte offset and the number of
-/// header lines.
-fn parse_header(bytes: &[u8]) -> Result<(Encoding, Vec<Element>, usize, usize), PlyError> {
+/// Parses the header from `r`; returns the encoding, the elements, the body's byte offset and
+/// the number of header lines.
+fn parse_header(r: &mut impl BufRead) -> Result<(Encoding, Vec<Element>, usize, usize), PlyError> {
     let mut pos = 0;
     let mut line_no = 0;
+    let mut raw = Vec::new();
     let mut encoding = None;
     let mut elements: Vec<Element> = Vec::new();
     loop {
-        let end = bytes[pos..]
-            .iter()
-            .position(|&c| c == b'\n')
-            .ok_or_else(|| at_line(line_no + 1, "the header has no end_header line"))?;
-        let raw = &bytes[pos..pos + end];
-        pos += end + 1;
+        raw.clear();
+        // A header line is short; one longer than 64 KiB means this is not a header.
+        let n = std::io::Read::take(&mut *r, 1 << 16)
+            .read_until(b'\n', &mut raw)
+            .map_err(|e| at_line(line_no + 1, e.to_string()))?;
+        if n == 0 || raw.last() != Some(&b'\n') {
+            return Err(at_line(line_no + 1, "the header has no end_header line"));
+        }
+        pos += n;
         line_no += 1;
-        let line = std::str::from_utf8(raw).map_err(|_| at_line(line_no, "header line is not text"))?.trim();
+        let line = std::str::from_utf8(&raw).map_err(|_| at_line(line_no, "header line is not text"))?.trim();
         let tok: Vec<&str> = line.split_whitespace().collect();
         if line_no == 1 {
             if line != "ply" {
@@ -142,40 +147,50 @@ fn parse_header(bytes: &[u8]) -> Result<(Encoding, Vec<Element>, usize, usize), 
     Ok((encoding, elements, pos, line_no))
 }
 
-/// Reads values from the body, ASCII or binary, with positions for errors.
-enum Body<'a> {
-    Ascii { tokens: Vec<(usize, &'a str)>, next: usize },
-    Binary { bytes: &'a [u8], pos: usize, base: usize, big: bool },
+/// Reads values from the body, ASCII (a line at a time) or binary (straight from the reader),
+/// with positions for errors: the body is streamed, never held whole.
+enum Body<R> {
+    Ascii { r: R, line: usize, cur: String, toks: Vec<(usize, usize)>, next: usize },
+    Binary { r: R, pos: usize, base: usize, big: bool },
 }
 
-impl Body<'_> {
+impl<R: BufRead> Body<R> {
     fn read(&mut self, ty: Scalar) -> Result<f64, PlyError> {
         match self {
-            Body::Ascii { tokens, next } => {
-                let Some(&(line, tok)) = tokens.get(*next) else {
-                    let line = tokens.last().map(|t| t.0).unwrap_or(0);
-                    return Err(at_line(line, "file ends before all elements were read"));
-                };
+            Body::Ascii { r, line, cur, toks, next } => {
+                while *next >= toks.len() {
+                    cur.clear();
+                    let n = r.read_line(cur).map_err(|_| at_line(*line + 1, "ASCII body is not text"))?;
+                    if n == 0 {
+                        return Err(at_line(*line, "file ends before all elements were read"));
+                    }
+                    *line += 1;
+                    toks.clear();
+                    let base = cur.as_ptr() as usize;
+                    toks.extend(cur.split_whitespace().map(|t| (t.as_ptr() as usize - base, t.len())));
+                    *next = 0;
+                }
+                let (start, len) = toks[*next];
                 *next += 1;
+                let tok = &cur[start..start + len];
                 let v: f64 = if ty.is_integer() {
                     tok.parse::<i64>()
                         .map(|v| v as f64)
-                        .map_err(|_| at_line(line, format!("{tok:?} is not an integer")))?
+                        .map_err(|_| at_line(*line, format!("{tok:?} is not an integer")))?
                 } else {
-                    tok.parse::<f64>().map_err(|_| at_line(line, format!("{tok:?} is not a number")))?
+                    tok.parse::<f64>().map_err(|_| at_line(*line, format!("{tok:?} is not a number")))?
                 };
                 Ok(v)
             }
-            Body::Binary { bytes, pos, base, big } => {
+            Body::Binary { r, pos, base, big } => {
                 let n = ty.size();
-                if *pos + n > bytes.len() {
+                let mut buf = [0u8; 8];
+                if r.read_exact(&mut buf[..n]).is_err() {
                     return Err((
                         Some(format!("byte {}", *base + *pos)),
                         "file ends before all elements were read".into(),
                     ));
                 }
-                let mut buf = [0u8; 8];
-                buf[..n].copy_from_slice(&bytes[*pos..*pos + n]);
                 if *big {
                     buf[..n].reverse();
                 }
@@ -196,28 +211,24 @@ impl Body<'_> {
 
     fn where_(&self) -> Option<String> {
         match self {
-            Body::Ascii { tokens, next } => tokens.get(next.saturating_sub(1)).map(|t| format!("line {}", t.0)),
+            Body::Ascii { line, .. } => Some(format!("line {line}")),
             Body::Binary { pos, base, .. } => Some(format!("byte {}", base + pos)),
         }
     }
 }
 
-/// Parses a whole PLY file into a triangle soup.
+/// Parses PLY bytes into a triangle soup.
 pub(crate) fn parse_ply(bytes: &[u8]) -> Result<TriangleSoup, PlyError> {
-    let (encoding, elements, body_start, header_lines) = parse_header(bytes)?;
-    let body = &bytes[body_start..];
+    read_ply(&mut std::io::Cursor::new(bytes))
+}
+
+/// Reads a PLY stream into a triangle soup.
+pub(crate) fn read_ply(r: &mut impl BufRead) -> Result<TriangleSoup, PlyError> {
+    let (encoding, elements, body_start, header_lines) = parse_header(r)?;
     let mut reader = match encoding {
-        Encoding::Ascii => {
-            let text = std::str::from_utf8(body).map_err(|_| at_line(header_lines + 1, "ASCII body is not text"))?;
-            let tokens = text
-                .lines()
-                .enumerate()
-                .flat_map(|(i, l)| l.split_whitespace().map(move |t| (header_lines + 1 + i, t)))
-                .collect();
-            Body::Ascii { tokens, next: 0 }
-        }
+        Encoding::Ascii => Body::Ascii { r, line: header_lines, cur: String::new(), toks: Vec::new(), next: 0 },
         Encoding::Little | Encoding::Big => {
-            Body::Binary { bytes: body, pos: 0, base: body_start, big: encoding == Encoding::Big }
+            Body::Binary { r, pos: 0, base: body_start, big: encoding == Encoding::Big }
         }
     };
     let mut soup = TriangleSoup::default();
@@ -245,7 +256,8 @@ pub(crate) fn parse_ply(bytes: &[u8]) -> Result<TriangleSoup, PlyError> {
             if xyz_idx.iter().any(|i| i.is_none()) {
                 return Err((None, "the vertex element lacks an x, y or z property".into()));
             }
-            soup.vertices.reserve(el.count.min(1 << 26));
+            // A header's count is not trusted for more than a modest reservation.
+            soup.vertices.reserve(el.count.min(1 << 20));
         }
         if is_face && list_idx.is_none() {
             return Err((None, "the face element has no vertex_indices list".into()));
