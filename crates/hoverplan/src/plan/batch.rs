@@ -6,7 +6,7 @@
 
 use super::{empty_plan, solve_deadline, solve_path, Plan, PlanStatus, RoadmapSketch};
 use crate::env::Vec3;
-use crate::roadmap::{query_densifying_in, refine, PathResult, Roadmap};
+use crate::roadmap::{query_densifying_in, refine, scenario_roadmap, PathResult, Roadmap};
 use crate::scenario::{validate_against, Scenario};
 use rayon::prelude::*;
 use std::collections::BTreeMap;
@@ -39,17 +39,7 @@ impl<'a> Batch<'a> {
         let set = &scenario.settings;
         let mut roadmaps = BTreeMap::new();
         for seed in queries.iter().map(|q| q.seed.unwrap_or(set.seed)) {
-            roadmaps.entry(seed).or_insert_with(|| {
-                Roadmap::build(
-                    &scenario.env,
-                    (set.bounds_min, set.bounds_max),
-                    Some(Vec3::from(set.start)),
-                    set.d_min,
-                    set.prm_nodes,
-                    &set.roadmap,
-                    seed,
-                )
-            });
+            roadmaps.entry(seed).or_insert_with(|| scenario_roadmap(set, &scenario.env, seed));
         }
         Batch { scenario, roadmaps, build_s: t.elapsed().as_secs_f64() }
     }

@@ -71,19 +71,25 @@ pub fn find_path_until(
 ) -> (Roadmap, Result<PathResult, RoadmapError>) {
     let set = &scenario.settings;
     let t0 = Instant::now();
-    let mut map = Roadmap::build(
-        &scenario.env,
+    let mut map = scenario_roadmap(set, &scenario.env, seed);
+    let mut build_s = t0.elapsed().as_secs_f64();
+    let result =
+        query_densifying_until(scenario, &mut map, Vec3::from(set.start), Vec3::from(set.goal), &mut build_s, deadline);
+    (map, result)
+}
+
+/// The roadmap a scenario's settings ask for: its box, d_min, node count and roadmap settings,
+/// the region of its start (for closed meshes) and `seed`.
+pub fn scenario_roadmap(set: &ScenarioSettings, env: &Environment, seed: u64) -> Roadmap {
+    Roadmap::build(
+        env,
         (set.bounds_min, set.bounds_max),
         Some(Vec3::from(set.start)),
         set.d_min,
         set.prm_nodes,
         &set.roadmap,
         seed,
-    );
-    let mut build_s = t0.elapsed().as_secs_f64();
-    let result =
-        query_densifying_until(scenario, &mut map, Vec3::from(set.start), Vec3::from(set.goal), &mut build_s, deadline);
-    (map, result)
+    )
 }
 
 /// Queries `map`, densifying it on failure; see [`find_path`].

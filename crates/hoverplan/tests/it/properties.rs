@@ -83,25 +83,22 @@ proptest! {
         let r = rk4_interval(&p, &y, &u, h, substeps);
         let jac = r.jacobians.last().unwrap();
         let end = |y: &[f64; 10], u: &[f64; 3]| *rk4_states(&p, y, u, h, substeps).last().unwrap();
+        // Central differences of the end state along each of the 13 inputs (y0 then u).
         let eps = 1e-6;
-        for c in 0..10 {
-            let (mut yp, mut ym) = (y, y);
-            yp[c] += eps;
-            ym[c] -= eps;
-            let (fp, fm) = (end(&yp, &u), end(&ym, &u));
-            for row in 0..10 {
-                let fd = (fp[row] - fm[row]) / (2.0 * eps);
-                prop_assert!((fd - jac.dy[row][c]).abs() <= 1e-5 * (1.0 + fd.abs()), "dy[{row}][{c}]: {} vs fd {fd}", jac.dy[row][c]);
+        for c in 0..13 {
+            let (mut yp, mut ym, mut up, mut um) = (y, y, u, u);
+            if c < 10 {
+                yp[c] += eps;
+                ym[c] -= eps;
+            } else {
+                up[c - 10] += eps;
+                um[c - 10] -= eps;
             }
-        }
-        for c in 0..3 {
-            let (mut up, mut um) = (u, u);
-            up[c] += eps;
-            um[c] -= eps;
-            let (fp, fm) = (end(&y, &up), end(&y, &um));
+            let (fp, fm) = (end(&yp, &up), end(&ym, &um));
             for row in 0..10 {
                 let fd = (fp[row] - fm[row]) / (2.0 * eps);
-                prop_assert!((fd - jac.du[row][c]).abs() <= 1e-5 * (1.0 + fd.abs()), "du[{row}][{c}]: {} vs fd {fd}", jac.du[row][c]);
+                let exact = if c < 10 { jac.dy[row][c] } else { jac.du[row][c - 10] };
+                prop_assert!((fd - exact).abs() <= 1e-5 * (1.0 + fd.abs()), "input {c}, row {row}: {exact} vs fd {fd}");
             }
         }
     }
