@@ -139,6 +139,34 @@ impl Environment {
         out
     }
 
+    /// The triangles within `band` of the nearest one and within `max_dist` of segment `ab`: the
+    /// prefix of [`segment_triangles_within`](Self::segment_triangles_within)`(a, b, max_dist)`
+    /// up to the nearest distance + `band`, in the same order. One traversal whose bound shrinks
+    /// to the best distance + `band` as it goes, so in a finely tessellated world it visits the
+    /// few triangles near the closest point instead of every one within `max_dist`.
+    pub fn segment_triangles_near_nearest(
+        &self,
+        a: Vec3,
+        b: Vec3,
+        max_dist: f64,
+        band: f64,
+    ) -> Vec<(u32, SegmentClearance)> {
+        let mut out = Vec::new();
+        let mut bound = max_dist;
+        self.traverse_near_segment(a, b, &mut bound, |tri, id, bound| {
+            let (d, ps, t, pt) = super::geometry::segment_triangle(a, b, tri);
+            if d <= *bound {
+                out.push((id, SegmentClearance { distance: d, on_segment: ps, t, on_mesh: pt }));
+                *bound = bound.min(d + band);
+            }
+            false
+        });
+        let cut = bound;
+        out.retain(|c| c.1.distance <= cut);
+        out.sort_by(|x, y| x.1.distance.total_cmp(&y.1.distance).then(x.0.cmp(&y.0)));
+        out
+    }
+
     /// Visits the triangles whose BVH boxes, inflated by `*bound`, the segment `ab` meets;
     /// `visit` may shrink the bound and returns `true` to stop the traversal.
     fn traverse_near_segment(

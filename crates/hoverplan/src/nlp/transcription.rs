@@ -337,7 +337,7 @@ impl Transcription<'_> {
                         }
                     }
                     CollisionMode::Flown => {
-                        let near = self.env.segment_triangles_within(a, b, reach);
+                        let near = self.env.segment_triangles_near_nearest(a, b, reach, KINK_BAND);
                         if near.first().is_some_and(|f| f.1.distance == 0.0) {
                             let (ga_ref, gb_ref) = self.guide_segment((a + b) * 0.5).unwrap_or((ra, rb));
                             let (v, ga, gb) = piece(&near[0].1, d_req, a, b, ga_ref, gb_ref);
