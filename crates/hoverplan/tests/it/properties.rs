@@ -43,6 +43,25 @@ proptest! {
         prop_assert!((got - brute).abs() <= 1e-9 * (1.0 + brute), "bvh {got} vs brute force {brute}");
     }
 
+    /// The shrinking-bound gather returns exactly the prefix of the full gather up to the
+    /// nearest distance + band.
+    #[test]
+    fn near_nearest_gather_is_the_prefix_of_the_full_gather(
+        a in prop::array::uniform3(-2.0..42.0f64),
+        b in prop::array::uniform3(-4.0..10.0f64),
+        reach in 0.1..3.0f64,
+        band in 0.0..0.5f64,
+    ) {
+        static CAVE: std::sync::OnceLock<Scenario> = std::sync::OnceLock::new();
+        let s = CAVE.get_or_init(|| Scenario::resolve("cave").unwrap());
+        let (a, b) = (Vec3::from(a), Vec3::new(a[0] + b[0] * 0.3, b[1], b[2] * 0.5));
+        let full = s.env.segment_triangles_within(a, b, reach);
+        let cut = full.first().map(|f| f.1.distance + band).unwrap_or(0.0);
+        let want: Vec<u32> = full.iter().take_while(|c| c.1.distance <= cut).map(|c| c.0).collect();
+        let got: Vec<u32> = s.env.segment_triangles_near_nearest(a, b, reach, band).iter().map(|c| c.0).collect();
+        prop_assert_eq!(got, want);
+    }
+
     /// Algorithm 1 on a collision-free chord of SIMPLE keeps every refined segment at least
     /// d_min from the mesh and ends where the pre-path ends.
     #[test]
