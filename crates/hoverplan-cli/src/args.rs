@@ -39,9 +39,41 @@ pub enum Command {
     /// Draw a plan.json as a PNG: position, velocity, attitude and thrust against time with the
     /// commands as steps and the bounds dashed, and top and side views over the mesh.
     Plot(PlotArgs),
+    /// Fly by receding horizon: short hover-terminated plans toward sub-goals on the refined
+    /// path, the first intervals flown, replanned from the state reached, until the goal hover.
+    /// Exit 0 when the flown trajectory reaches the goal and verifies, 1 otherwise.
+    Fly(FlyArgs),
     /// Write a plan.json as one self-contained HTML page (no network needed): the mesh, roadmap,
     /// pre-path, refined path and flown trajectory coloured by speed, with a time slider.
     View(ViewArgs),
+}
+
+/// `hoverplan fly <scenario> [--seed S] [--out flight.json]`
+#[derive(Debug, clap::Args)]
+pub struct FlyArgs {
+    /// A built-in name or a scenario file.
+    pub scenario: String,
+    /// Seed of the roadmap; defaults to the scenario's `seed`.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Write the flown trajectory in the plan.json format, with a `replans` array (atomically).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Intervals per short-horizon plan.
+    #[arg(long, default_value_t = 6)]
+    pub horizon: usize,
+    /// Interval length, s.
+    #[arg(long, default_value_t = 1.0)]
+    pub interval: f64,
+    /// Intervals flown between replans.
+    #[arg(long, default_value_t = 2)]
+    pub execute: usize,
+    /// Wall-clock budget per replan, s.
+    #[arg(long, default_value_t = 0.5)]
+    pub time_limit: f64,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    pub threads: Option<usize>,
 }
 
 /// `hoverplan view <plan.json> [--out view.html] [--scenario <file-or-name>]`

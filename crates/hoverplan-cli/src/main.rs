@@ -36,7 +36,26 @@ fn init_logging(quiet: bool, verbose: u8) {
     tracing_subscriber::registry().with(logs).with(bars).init();
 }
 
+/// A closed stdout (`hoverplan ... | head`) is not a crash: print nothing more and exit as a
+/// shell reports SIGPIPE (128 + 13), instead of println!'s panic message.
+fn quiet_on_broken_pipe() {
+    let default = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        let payload = info.payload();
+        let msg = payload
+            .downcast_ref::<String>()
+            .map(String::as_str)
+            .or_else(|| payload.downcast_ref::<&str>().copied())
+            .unwrap_or("");
+        if msg.contains("Broken pipe") {
+            std::process::exit(141);
+        }
+        default(info);
+    }));
+}
+
 fn main() -> ExitCode {
+    quiet_on_broken_pipe();
     let cli = args::Cli::parse();
     init_logging(cli.quiet, cli.verbose);
     match commands::run(cli) {

@@ -474,3 +474,25 @@ fn queries_csv_gives_one_json_line_per_query_in_order() {
         assert!(!never.exists());
     }
 }
+
+#[test]
+fn fly_reaches_the_goal_and_its_flight_verifies() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("flight.json");
+    let o = hoverplan(&["fly", "simple", "--seed", "1", "--out", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", stdout(&o));
+    let doc: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    assert_eq!(doc["status"], "success");
+    let replans = doc["replans"].as_array().unwrap();
+    assert!(replans.len() >= 2, "a receding-horizon flight replans");
+    for r in replans {
+        assert!(r["t"].as_f64().is_some() && r["solve_s"].as_f64().unwrap() > 0.0 && r["status"].is_string());
+    }
+    let n = doc["scenario"]["horizon_steps"].as_u64().unwrap() as usize;
+    assert_eq!(doc["controls"].as_array().unwrap().len(), n);
+    assert_eq!(doc["states"].as_array().unwrap().len(), n + 1);
+    // The flown trajectory is a plan file the independent verifier accepts.
+    let o = hoverplan(&["verify", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", stdout(&o));
+    assert_eq!(hoverplan(&["fly", "simple", "--execute", "0"]).status.code(), Some(2));
+}

@@ -1,6 +1,7 @@
 //! One module per command.
 
 mod bench;
+mod fly;
 mod ompl_log;
 mod plan;
 mod plot;
@@ -33,6 +34,7 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Verify(a) => verify::run(a),
         Command::Plot(a) => plot::run(a),
         Command::View(a) => view::run(a),
+        Command::Fly(a) => fly::run(a),
     }
 }
 

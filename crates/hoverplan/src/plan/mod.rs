@@ -3,11 +3,13 @@
 
 mod batch;
 mod export;
+mod fly;
 mod guess;
 mod min_time;
 
 pub use batch::{Batch, Query};
 pub use export::{plan_json, plan_json_in, write_csv};
+pub use fly::{fly, Flight, FlyOptions, Replan};
 pub use guess::{arc_length_guess, tracking_guess};
 pub use min_time::{min_time, Probe};
 

@@ -45,3 +45,24 @@ fn a_budget_never_reached_gives_the_same_plan() {
     assert_eq!(bounded.controls, free.controls);
     assert_eq!(bounded.solver.iterations, free.solver.iterations);
 }
+
+#[test]
+fn receding_horizon_flights_reach_the_goal_holding_hover_terminated_plans() {
+    use hoverplan::plan::{fly, FlyOptions};
+    use hoverplan::verify::verify;
+    for name in ["simple", "twostorey"] {
+        let s = Scenario::resolve(name).unwrap();
+        // A budget no replan reaches, so the flight is reproducible.
+        let opt = FlyOptions { replan_budget: 60.0, ..FlyOptions::default() };
+        let f = fly(&s, 1, &opt);
+        assert!(f.reached, "{name}: {:?}", f.message);
+        // Replans happen every `execute_steps` intervals while flying.
+        assert!(f.replans.len() >= f.controls.len() / opt.execute_steps);
+        let set = &s.settings;
+        let y0 = hoverplan::model::hover_state(&set.vehicle, set.start, 0.0);
+        let (rep, _) = verify(&s.env, &set.vehicle, &y0, &f.controls, f.interval, set.goal, set.d_min);
+        assert!(rep.safe, "{name}: the whole flight fails verification: {rep:?}");
+        // Same seed, same flight.
+        assert_eq!(fly(&s, 1, &opt).controls, f.controls);
+    }
+}

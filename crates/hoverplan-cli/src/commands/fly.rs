@@ -1,0 +1,113 @@
+//! `hoverplan fly`: receding-horizon flight, reported like a plan (plan.json format plus
+//! `replans`).
+
+use crate::args::FlyArgs;
+use hoverplan::model::hover_state;
+use hoverplan::plan::{fly, FlyOptions};
+use hoverplan::scenario::Scenario;
+use hoverplan::verify::verify;
+use serde_json::json;
+use std::process::ExitCode;
+use std::time::Instant;
+
+fn percentile(sorted: &[f64], q: f64) -> f64 {
+    if sorted.is_empty() {
+        return f64::NAN;
+    }
+    sorted[((q * (sorted.len() - 1) as f64).round() as usize).min(sorted.len() - 1)]
+}
+
+pub fn run(args: FlyArgs) -> anyhow::Result<ExitCode> {
+    let t = Instant::now();
+    let s = Scenario::resolve(&args.scenario)?;
+    let load_s = t.elapsed().as_secs_f64();
+    if args.horizon < 2 || args.execute == 0 || args.execute > args.horizon {
+        anyhow::bail!(
+            "--horizon {} / --execute {}: need horizon ≥ 2 and 1 ≤ execute ≤ horizon",
+            args.horizon,
+            args.execute
+        );
+    }
+    for (name, v) in [("--interval", args.interval), ("--time-limit", args.time_limit)] {
+        if !(v.is_finite() && v > 0.0) {
+            anyhow::bail!("{name} {v}: must be a positive number of seconds");
+        }
+    }
+    let seed = args.seed.unwrap_or(s.settings.seed);
+    let opt = FlyOptions {
+        horizon_steps: args.horizon,
+        interval: args.interval,
+        execute_steps: args.execute,
+        replan_budget: args.time_limit,
+        ..FlyOptions::default()
+    };
+    let t = Instant::now();
+    let f = super::with_threads(args.threads, || fly(&s, seed, &opt))?;
+    let total_s = t.elapsed().as_secs_f64();
+    let set = &s.settings;
+    let tf = f.controls.len() as f64 * f.interval;
+    let t = Instant::now();
+    let y0 = hover_state(&set.vehicle, set.start, 0.0);
+    let report = (!f.controls.is_empty())
+        .then(|| verify(&s.env, &set.vehicle, &y0, &f.controls, f.interval, set.goal, set.d_min).0);
+    let verify_s = t.elapsed().as_secs_f64();
+    let safe = f.reached && report.as_ref().is_some_and(|r| r.safe);
+    let mut solves: Vec<f64> = f.replans.iter().map(|r| r.solve_s).collect();
+    solves.sort_by(f64::total_cmp);
+    let accepted = f.replans.iter().filter(|r| r.status == "accepted").count();
+    let mean_iterations = f.replans.iter().map(|r| r.iterations as f64).sum::<f64>() / f.replans.len().max(1) as f64;
+    let (p50, p99, max) =
+        (percentile(&solves, 0.5), percentile(&solves, 0.99), solves.last().copied().unwrap_or(f64::NAN));
+    println!("{} seed {seed}: {}", s.name, if safe { "success" } else { "not reached" });
+    if let Some(m) = &f.message {
+        println!("  {m}");
+    }
+    println!(
+        "  flight {tf:.1} s in {} intervals of {} s; {} replans ({accepted} accepted, {mean_iterations:.1} SQP iterations on average), solve p50 {:.1} ms, p99 {:.1} ms, max {:.1} ms; wall {:.2} s",
+        f.controls.len(),
+        f.interval,
+        f.replans.len(),
+        p50 * 1e3,
+        p99 * 1e3,
+        max * 1e3,
+        total_s
+    );
+    if let Some(r) = &report {
+        println!(
+            "  verified (1 ms rollout of the whole flight): min clearance {:.3} m (d_min {}), end error {:.4} m, end speed {:.4} m/s",
+            r.min_clearance, set.d_min, r.end_position_error, r.end_speed
+        );
+    }
+    if let Some(out) = &args.out {
+        let nlp_s: f64 = solves.iter().sum();
+        let doc = json!({
+            "format": "hoverplan.plan/1",
+            "scenario": {
+                "name": s.name,
+                "mesh": s.mesh_source.display().to_string(),
+                "d_min": set.d_min,
+                "start": set.start,
+                "goal": set.goal,
+                "final_time": tf,
+                "horizon_steps": f.controls.len(),
+            },
+            "vehicle": set.vehicle,
+            "seed": seed,
+            "status": if safe { "success" } else if f.reached { "unsafe" } else { "not_converged" },
+            "message": f.message,
+            "timings_s": { "load": load_s, "roadmap": f.roadmap_s, "nlp": nlp_s, "verify": verify_s, "total": total_s + verify_s },
+            "times": (0..=f.controls.len()).map(|i| i as f64 * f.interval).collect::<Vec<_>>(),
+            "controls": f.controls,
+            "states": f.states,
+            "prepath": [],
+            "refined_path": f.refined.iter().map(|v| v.to_array()).collect::<Vec<_>>(),
+            "min_clearance": { "flown": report.as_ref().map(|r| r.min_clearance) },
+            "verification": report,
+            "replans": f.replans,
+            "replan_solve_s": { "p50": p50, "p99": p99, "max": max },
+        });
+        hoverplan::atomic::write_atomic(out, serde_json::to_string_pretty(&doc)?.as_bytes())
+            .map_err(|e| anyhow::anyhow!("cannot write {}: {e}", out.display()))?;
+    }
+    Ok(if safe { ExitCode::SUCCESS } else { ExitCode::from(1) })
+}

@@ -1,0 +1,274 @@
+//! Receding-horizon flight (the paper's closing idea): plan a short horizon toward a sub-goal on
+//! the refined path that always ends in a hover (the paper's y_f), fly the first few intervals,
+//! replan from the state reached, until the goal hover is reached. The vehicle always holds a
+//! verified, hover-terminated plan: a replan that fails (or does not verify) is dropped and the
+//! held plan goes on, which at worst brings the vehicle to a safe hover at its sub-goal.
+
+use super::arc_length_guess;
+use crate::env::Vec3;
+use crate::model::{hover_control, hover_state, rk4_states, Control, State};
+use crate::nlp::qp::ClarabelQp;
+use crate::nlp::{solve_until, SolverStatus, Transcription};
+use crate::roadmap::{find_path, path_length};
+use crate::scenario::Scenario;
+use crate::verify::{self, END_POS_TOL, END_VEL_TOL};
+use serde::Serialize;
+use std::time::{Duration, Instant};
+
+/// Receding-horizon settings.
+#[derive(Debug, Clone)]
+pub struct FlyOptions {
+    /// Intervals per short-horizon plan.
+    pub horizon_steps: usize,
+    /// Interval length, s.
+    pub interval: f64,
+    /// Intervals flown before each replan.
+    pub execute_steps: usize,
+    /// How far along the refined path each sub-goal lies: this speed times the horizon, m/s.
+    pub lookahead_speed: f64,
+    /// Wall-clock budget per replan, s (the solve stops by then; its result must still verify).
+    pub replan_budget: f64,
+    /// Give up after this many replans.
+    pub max_replans: usize,
+}
+
+impl Default for FlyOptions {
+    fn default() -> Self {
+        FlyOptions {
+            horizon_steps: 6,
+            interval: 1.0,
+            execute_steps: 2,
+            lookahead_speed: 0.6,
+            replan_budget: 0.5,
+            max_replans: 400,
+        }
+    }
+}
+
+/// One replan.
+#[derive(Debug, Clone, Serialize)]
+pub struct Replan {
+    /// Flight time at which it started, s.
+    pub t: f64,
+    /// Wall-clock solve time (NLP and verification), s.
+    pub solve_s: f64,
+    /// `accepted`, or why the held plan was kept (`not_converged`, `unsafe`, ...).
+    pub status: String,
+    /// SQP iterations.
+    pub iterations: usize,
+}
+
+/// A flown receding-horizon flight.
+#[derive(Debug, Clone)]
+pub struct Flight {
+    /// Reached the goal hover.
+    pub reached: bool,
+    /// Why not, when not.
+    pub message: Option<String>,
+    /// The executed commands, each held for `interval` s.
+    pub controls: Vec<Control>,
+    /// The states at the interval boundaries (controls + 1).
+    pub states: Vec<State>,
+    /// Every replan.
+    pub replans: Vec<Replan>,
+    /// The refined path the sub-goals were taken from.
+    pub refined: Vec<Vec3>,
+    /// Interval length, s.
+    pub interval: f64,
+    /// Wall-clock seconds for the roadmap stage.
+    pub roadmap_s: f64,
+}
+
+fn pos(s: &State) -> Vec3 {
+    Vec3::new(s[0], s[1], s[2])
+}
+
+/// Arc length of the point of `path` nearest `p`, and the point at arc length `s`.
+fn project(path: &[Vec3], p: Vec3) -> f64 {
+    let (mut best, mut at, mut run) = (f64::INFINITY, 0.0, 0.0);
+    for w in path.windows(2) {
+        let (q, t) = crate::env::geometry::closest_on_segment(p, w[0], w[1]);
+        let l = (w[1] - w[0]).length();
+        let d = (q - p).length();
+        if d < best {
+            best = d;
+            at = run + t * l;
+        }
+        run += l;
+    }
+    at
+}
+
+fn point_at(path: &[Vec3], s: f64) -> Vec3 {
+    let mut left = s.max(0.0);
+    for w in path.windows(2) {
+        let l = (w[1] - w[0]).length();
+        if left <= l && l > 0.0 {
+            return w[0] + (w[1] - w[0]) * (left / l);
+        }
+        left -= l;
+    }
+    *path.last().expect("a path has points")
+}
+
+/// The path from arc length `a` to `b`.
+fn piece(path: &[Vec3], a: f64, b: f64) -> Vec<Vec3> {
+    let mut out = vec![point_at(path, a)];
+    let mut run = 0.0;
+    for w in path.windows(2) {
+        run += (w[1] - w[0]).length();
+        if run > a && run < b {
+            out.push(w[1]);
+        }
+    }
+    out.push(point_at(path, b));
+    out
+}
+
+/// Flies the scenario by receding horizon with `seed` for the roadmap.
+pub fn fly(scenario: &Scenario, seed: u64, opt: &FlyOptions) -> Flight {
+    let set = &scenario.settings;
+    let p = &set.vehicle;
+    let t0 = Instant::now();
+    let path = find_path(scenario, seed).1;
+    let roadmap_s = t0.elapsed().as_secs_f64();
+    let y0 = hover_state(p, set.start, 0.0);
+    let mut flight = Flight {
+        reached: false,
+        message: None,
+        controls: Vec::new(),
+        states: vec![y0],
+        replans: Vec::new(),
+        refined: Vec::new(),
+        interval: opt.interval,
+        roadmap_s,
+    };
+    let refined = match path {
+        Ok(r) => r.refined,
+        Err(e) => {
+            flight.message = Some(e.to_string());
+            return flight;
+        }
+    };
+    flight.refined = refined.clone();
+    let total = path_length(&refined);
+    let (n, h) = (opt.horizon_steps, opt.interval);
+    let substeps = set.integrator.substeps(h);
+    let goal = Vec3::from(set.goal);
+    // The held plan: its remaining commands (it ends in a verified hover).
+    let mut held: Vec<Control> = Vec::new();
+    let mut failures = 0;
+    for _ in 0..opt.max_replans {
+        let y = *flight.states.last().expect("non-empty");
+        let t_now = flight.controls.len() as f64 * h;
+        if (pos(&y) - goal).length() <= END_POS_TOL && (y[3] * y[3] + y[4] * y[4] + y[5] * y[5]).sqrt() <= END_VEL_TOL {
+            flight.reached = true;
+            return flight;
+        }
+        // Sub-goal: lookahead along the refined path from where the vehicle is.
+        let s_now = project(&refined, pos(&y));
+        let s_goal = (s_now + opt.lookahead_speed * n as f64 * h).min(total);
+        let sub = if s_goal >= total { goal } else { point_at(&refined, s_goal) };
+        let yf = hover_state(p, sub.to_array(), 0.0);
+        let t = Instant::now();
+        let status = replan(scenario, &y, &yf, &held, &piece(&refined, s_now, s_goal), n, h, substeps, opt, &refined);
+        let solve_s = t.elapsed().as_secs_f64();
+        let (status, iterations) = status;
+        let status = match status {
+            Ok(controls) => {
+                held = controls;
+                failures = 0;
+                "accepted".to_string()
+            }
+            Err(why) => {
+                failures += 1;
+                why
+            }
+        };
+        flight.replans.push(Replan { t: t_now, solve_s, status, iterations });
+        if held.is_empty() {
+            // Nothing held: the vehicle is at a hover (start, or a reached sub-goal) and stays.
+            if failures >= 10 {
+                flight.message = Some("ten replans in a row failed at a hover; the vehicle stays there".into());
+                return flight;
+            }
+            held = vec![hover_control(p)];
+        }
+        // Fly the first k commands of the held plan (all that is left of it, if fewer), with the
+        // verifier's 1 ms integration standing in for the vehicle: the next replan starts from
+        // the state it reaches, and the whole flight re-verifies exactly.
+        let k = opt.execute_steps.min(held.len());
+        for u in held.drain(..k) {
+            let y = *flight.states.last().expect("non-empty");
+            let end = *verify::dense_rollout(p, &y, &[u], h).last().expect("non-empty");
+            flight.controls.push(u);
+            flight.states.push(end);
+        }
+    }
+    flight.message = Some(format!("goal not reached after {} replans", opt.max_replans));
+    flight
+}
+
+/// One short-horizon solve from `y` to the hover `yf`, warm-started from the held plan; returns
+/// its commands if it converged and its 1 ms rollout verifies, else why not.
+fn replan(
+    scenario: &Scenario,
+    y: &State,
+    yf: &State,
+    held: &[Control],
+    guide: &[Vec3],
+    n: usize,
+    h: f64,
+    substeps: usize,
+    opt: &FlyOptions,
+    refined: &[Vec3],
+) -> (Result<Vec<Control>, String>, usize) {
+    let set = &scenario.settings;
+    let p = &set.vehicle;
+    // Warm start: the held commands, then hover; states by rollout from y (so the defects start
+    // at zero), the last knot the sub-goal hover. Without a held plan: the paper's guess.
+    let (controls, mut states) = if held.is_empty() {
+        arc_length_guess(p, guide, n)
+    } else {
+        let uh = hover_control(p);
+        let controls: Vec<Control> = (0..n).map(|i| held.get(i).copied().unwrap_or(uh)).collect();
+        let mut states = vec![*y];
+        for u in &controls {
+            let last = *states.last().expect("non-empty");
+            states.push(*rk4_states(p, &last, u, h, substeps).last().expect("non-empty"));
+        }
+        (controls, states)
+    };
+    states[0] = *y;
+    if let Some(last) = states.last_mut() {
+        *last = *yf;
+    }
+    let refs = states.windows(2).map(|w| (pos(&w[0]), pos(&w[1]))).collect();
+    let tr = Transcription {
+        params: p,
+        env: &scenario.env,
+        n,
+        h,
+        substeps,
+        y0: *y,
+        yf: *yf,
+        d_min: set.d_min,
+        mode: set.solver.collision,
+        refs,
+        guide: refined.to_vec(),
+        screen: set.solver.screen_margin,
+        deadline: None,
+    };
+    let x0 = tr.pack(&controls, &states);
+    let deadline = Instant::now() + Duration::from_secs_f64(opt.replan_budget);
+    let rep = solve_until(&tr, &x0, &set.solver, &mut ClarabelQp, Some(deadline));
+    if rep.status != SolverStatus::Converged {
+        return (Err(format!("{:?}", rep.status).to_lowercase()), rep.iterations);
+    }
+    let controls: Vec<Control> = (1..=n).map(|i| tr.control(&rep.x, i)).collect();
+    let (rv, _) = verify::verify(&scenario.env, p, y, &controls, h, [yf[0], yf[1], yf[2]], set.d_min);
+    if !rv.safe {
+        return (Err("unsafe".into()), rep.iterations);
+    }
+    (Ok(controls), rep.iterations)
+}
