@@ -262,6 +262,11 @@ pub(crate) fn read_ply(r: &mut impl BufRead) -> Result<TriangleSoup, PlyError> {
         if is_face && list_idx.is_none() {
             return Err((None, "the face element has no vertex_indices list".into()));
         }
+        if el.properties.is_empty() {
+            // Instances without properties occupy no bytes: skipping them is reading them
+            // (a count of 10^16 must not spin; found by fuzzing).
+            continue;
+        }
         for inst in 0..el.count {
             let mut v = [0.0; 3];
             for (k, p) in el.properties.iter().enumerate() {
