@@ -40,11 +40,19 @@ pub fn run(cmd: ScenarioCommand) -> anyhow::Result<ExitCode> {
             Ok(ExitCode::SUCCESS)
         }
         ScenarioCommand::Check { scenario } => {
+            let t = std::time::Instant::now();
             let s = Scenario::resolve(&scenario)?;
+            let load_s = t.elapsed().as_secs_f64();
             let st = s.env.stats();
             println!("scenario      {}", s.name);
             println!("mesh          {}", s.mesh_source.display());
             println!("triangles     {} ({} degenerate dropped)", st.triangles, st.dropped_degenerate);
+            println!(
+                "load          {:.3} s: parse {:.3} s, BVH + topology {:.3} s",
+                load_s,
+                load_s - s.env.build_seconds(),
+                s.env.build_seconds()
+            );
             println!("mesh bounds   {} .. {}", fmt_point(st.bounds_min), fmt_point(st.bounds_max));
             let set = &s.settings;
             println!("sampling box  {} .. {}", fmt_point(set.bounds_min), fmt_point(set.bounds_max));

@@ -53,6 +53,7 @@ pub struct Environment {
     pub(crate) component: Vec<u32>,
     stats: MeshStats,
     source: PathBuf,
+    build_s: f64,
 }
 
 impl std::fmt::Debug for Environment {
@@ -69,6 +70,13 @@ impl Environment {
     /// Validates a soup (finite vertices, indices in range), drops degenerate triangles and builds
     /// the BVH. `source` names the soup in errors (the file it came from).
     pub fn from_soup(soup: &TriangleSoup, source: &Path) -> Result<Self, EnvError> {
+        Self::from_owned_soup(soup.clone(), source)
+    }
+
+    /// [`from_soup`](Self::from_soup) taking the soup, so that its buffers are freed or reused
+    /// as soon as they are consumed (what a multi-million-triangle load needs to stay lean).
+    pub fn from_owned_soup(soup: TriangleSoup, source: &Path) -> Result<Self, EnvError> {
+        let t0 = std::time::Instant::now();
         let path = || source.to_path_buf();
         for (i, v) in soup.vertices.iter().enumerate() {
             if !v.iter().all(|c| c.is_finite()) {
@@ -90,13 +98,18 @@ impl Environment {
             }
             kept.push(t.map(|k| k as u32));
         }
+        drop(soup.triangles);
         if kept.is_empty() {
             return Err(EnvError::NoTriangles { path: path(), dropped });
         }
         if n > u32::MAX as usize {
             return Err(EnvError::Build { path: path(), message: format!("{n} vertices exceed the 2^32 limit") });
         }
-        let vertices: Vec<Vec3> = soup.vertices.iter().map(|v| Vec3::from(*v)).collect();
+        // Topology first: its sort buffers are freed before the BVH is built, which lowers the
+        // peak memory of a multi-million-triangle load.
+        let (closed, component) = topology(&soup.vertices, &kept);
+        // Same size and alignment: the collect reuses the soup's allocation.
+        let vertices: Vec<Vec3> = soup.vertices.into_iter().map(Vec3::from).collect();
         let mesh =
             TriMesh::new(vertices, kept).map_err(|e| EnvError::Build { path: path(), message: format!("{e:?}") })?;
         let aabb = mesh.local_aabb();
@@ -108,19 +121,24 @@ impl Environment {
             bounds_min: aabb.mins.to_array(),
             bounds_max: aabb.maxs.to_array(),
         };
-        let (closed, component) = topology(&soup.vertices, mesh.indices());
         let stats = MeshStats { closed, ..stats };
-        Ok(Environment { mesh, component, stats, source: source.to_path_buf() })
+        Ok(Environment { mesh, component, stats, source: source.to_path_buf(), build_s: t0.elapsed().as_secs_f64() })
     }
 
     /// Loads a mesh file (by extension) and builds the environment.
     pub fn load(path: &Path) -> Result<Self, EnvError> {
-        Self::from_soup(&super::load_mesh(path)?, path)
+        Self::from_owned_soup(super::load_mesh(path)?, path)
     }
 
     /// The mesh statistics.
     pub fn stats(&self) -> &MeshStats {
         &self.stats
+    }
+
+    /// Wall-clock seconds [`from_soup`](Self::from_soup) took: validation, the BVH and the
+    /// topology (closedness, components), i.e. loading minus parsing the file.
+    pub fn build_seconds(&self) -> f64 {
+        self.build_s
     }
 
     /// Where the mesh came from (a file, or a built-in scenario's name).
