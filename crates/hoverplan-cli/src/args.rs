@@ -157,6 +157,11 @@ pub struct PlanArgs {
     /// with a verified plan, found by bisection; plan.json's final_time is that tf.
     #[arg(long, value_enum, default_value_t = ObjectiveArg::Effort)]
     pub objective: ObjectiveArg,
+    /// With `--objective min-time`: trade time against effort, choosing the verified plan that
+    /// minimizes tf + W · J between the fastest tf and the scenario's (W in s per unit of J; J
+    /// is ~1e-4 on the built-ins). 0 (the default) is the fastest plan.
+    #[arg(long, value_name = "W", default_value_t = 0.0)]
+    pub time_weight: f64,
     /// Many queries on one world: a CSV with header `sx,sy,sz,gx,gy,gz` and an optional `seed`
     /// column. The environment and one roadmap per seed are built once; queries are planned in
     /// parallel and written to --out as JSON lines (one plan.json object per query, in input

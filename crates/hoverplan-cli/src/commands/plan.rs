@@ -2,7 +2,7 @@
 
 use crate::args::{CollisionArg, GuessArg, ObjectiveArg, PlanArgs, SolverArg, SolverFlags};
 use hoverplan::nlp::{CollisionMode, InitialGuess};
-use hoverplan::plan::{min_time, plan, plan_json, write_csv, Plan, PlanStatus};
+use hoverplan::plan::{min_time_weighted, plan, plan_json, write_csv, Plan, PlanStatus};
 use hoverplan::scenario::Scenario;
 use std::process::ExitCode;
 use std::time::Instant;
@@ -48,7 +48,11 @@ pub fn run(args: PlanArgs, v: super::Verbosity) -> anyhow::Result<ExitCode> {
     let (p, s, probes) = match args.objective {
         ObjectiveArg::Effort => (super::with_threads(args.flags.threads, || plan(&s, seed))?, s, None),
         ObjectiveArg::MinTime => {
-            let (p, s2, probes) = super::with_threads(args.flags.threads, || min_time(&s, seed, 0.02))?;
+            let w = args.time_weight;
+            if !(w.is_finite() && w >= 0.0) {
+                anyhow::bail!("--time-weight {w}: must be a non-negative number");
+            }
+            let (p, s2, probes) = super::with_threads(args.flags.threads, || min_time_weighted(&s, seed, 0.02, w))?;
             (p, s2, Some(probes))
         }
     };

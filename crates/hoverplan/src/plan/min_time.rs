@@ -17,6 +17,8 @@ pub struct Probe {
     pub final_time: f64,
     /// What planning at that tf gave.
     pub status: PlanStatus,
+    /// The plan's J (null when no solve ran).
+    pub objective: Option<f64>,
 }
 
 /// The fastest verified plan found, the scenario with its tf set to that time, and every probe.
@@ -35,7 +37,11 @@ pub fn min_time(scenario: &Scenario, seed: u64, rel_tol: f64) -> (Plan, Scenario
         s.settings.time_limit = remaining().map(|r| r.max(1e-3));
         let p = plan(&s, seed);
         tracing::info!(final_time = tf, status = ?p.status, "min-time probe");
-        probes.push(Probe { final_time: tf, status: p.status });
+        probes.push(Probe {
+            final_time: tf,
+            status: p.status,
+            objective: p.solver.objective.is_finite().then_some(p.solver.objective),
+        });
         (p, s)
     };
     let (mut best, mut best_s) = at(scenario.settings.final_time, &mut probes);
@@ -60,4 +66,68 @@ pub fn min_time(scenario: &Scenario, seed: u64, rel_tol: f64) -> (Plan, Scenario
         }
     }
     (best, best_s, probes)
+}
+
+/// Trades flight time against control effort: the verified plan minimizing tf + `weight` · J
+/// over tf between the fastest verified time ([`min_time`]) and the scenario's tf, by a
+/// golden-section search (the score falls with J as tf grows, then rises with tf; each probe is an
+/// ordinary verified plan). `weight` is in seconds per unit of J (J is ~1e-4 on the built-ins, so
+/// weights around 1e4 to 1e5 matter). Probes of both searches are returned.
+pub fn min_time_weighted(scenario: &Scenario, seed: u64, rel_tol: f64, weight: f64) -> (Plan, Scenario, Vec<Probe>) {
+    let (fast, fast_s, mut probes) = min_time(scenario, seed, rel_tol);
+    if fast.status != PlanStatus::Success || weight <= 0.0 {
+        return (fast, fast_s, probes);
+    }
+    let score = |p: &Plan, tf: f64| {
+        if p.status == PlanStatus::Success {
+            tf + weight * p.solver.objective
+        } else {
+            f64::INFINITY
+        }
+    };
+    let t0 = std::time::Instant::now();
+    let remaining = || scenario.settings.time_limit.map(|t| t - t0.elapsed().as_secs_f64());
+    let at = |tf: f64, probes: &mut Vec<Probe>| {
+        let mut s = scenario.clone();
+        s.settings.final_time = tf;
+        s.settings.time_limit = remaining().map(|r| r.max(1e-3));
+        let p = plan(&s, seed);
+        probes.push(Probe {
+            final_time: tf,
+            status: p.status,
+            objective: p.solver.objective.is_finite().then_some(p.solver.objective),
+        });
+        (score(&p, tf), p, s)
+    };
+    let mut best = (score(&fast, fast_s.settings.final_time), fast, fast_s);
+    let (mut a, mut b) = (best.2.settings.final_time, scenario.settings.final_time);
+    const G: f64 = 0.618_033_988_749_895;
+    let (mut c, mut d) = (b - G * (b - a), a + G * (b - a));
+    let (mut fc, pc, sc) = at(c, &mut probes);
+    let (mut fd, pd, sd) = at(d, &mut probes);
+    for (f, p, s) in [(fc, pc, sc), (fd, pd, sd)] {
+        if f < best.0 {
+            best = (f, p, s);
+        }
+    }
+    while b - a > rel_tol * b && remaining().is_none_or(|r| r > 0.0) {
+        // Keep the bracket around the better interior point and probe its new partner.
+        let (f, p, s) = if fc <= fd {
+            (b, d, fd) = (d, c, fc);
+            c = b - G * (b - a);
+            let r = at(c, &mut probes);
+            fc = r.0;
+            r
+        } else {
+            (a, c, fc) = (c, d, fd);
+            d = a + G * (b - a);
+            let r = at(d, &mut probes);
+            fd = r.0;
+            r
+        };
+        if f < best.0 {
+            best = (f, p, s);
+        }
+    }
+    (best.1, best.2, probes)
 }

@@ -11,7 +11,7 @@ pub use batch::{Batch, Query};
 pub use export::{plan_json, plan_json_in, write_csv};
 pub use fly::{fly, Flight, FlyOptions, Replan};
 pub use guess::{arc_length_guess, tracking_guess};
-pub use min_time::{min_time, Probe};
+pub use min_time::{min_time, min_time_weighted, Probe};
 
 use crate::env::Environment;
 use crate::env::Vec3;
