@@ -51,6 +51,13 @@ pub struct SolverSettings {
     /// Convergence when the KKT stationarity residual ‖∇J + Aᵀλ + Cᵀμ‖∞ falls below this (with
     /// the constraints within `tol_violation`).
     pub tol_stationarity: f64,
+    /// When no step decreases the merit function (or the iteration limit is reached), the point
+    /// still counts as converged to an acceptable level (status `acceptable`) if every defect
+    /// and collision violation is within this and the stationarity within
+    /// `acceptable_stationarity`; the verifier then decides with the true d_min. 0 turns it off.
+    pub acceptable_violation: f64,
+    /// See `acceptable_violation`.
+    pub acceptable_stationarity: f64,
     /// Collision constraints whose segment is farther than d_min + this from the mesh are left
     /// out of the QP (they are still evaluated every iteration), m.
     pub screen_margin: f64,
@@ -72,6 +79,8 @@ impl Default for SolverSettings {
             tol_clearance: 1e-4,
             tol_step: 1e-8,
             tol_stationarity: 1e-6,
+            acceptable_violation: 1e-3,
+            acceptable_stationarity: 1e-4,
             tol_objective: 1e-3,
             screen_margin: 1.0,
             regularization: 1e-6,
@@ -97,6 +106,14 @@ impl SolverSettings {
         pos("solver.tol_clearance", self.tol_clearance)?;
         pos("solver.tol_step", self.tol_step)?;
         pos("solver.tol_stationarity", self.tol_stationarity)?;
+        for (key, v) in [
+            ("solver.acceptable_violation", self.acceptable_violation),
+            ("solver.acceptable_stationarity", self.acceptable_stationarity),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err((key, format!("{v} (must be ≥ 0)")));
+            }
+        }
         pos("solver.tol_objective", self.tol_objective)?;
         pos("solver.regularization", self.regularization)?;
         pos("solver.penalty", self.penalty)?;

@@ -24,6 +24,9 @@ pub enum SolverStatus {
     Infeasible,
     /// The QP failed or the line search found no decrease.
     NumericalError,
+    /// No further decrease (or the iteration limit) at a point within the acceptable
+    /// tolerances (`acceptable_violation`, `acceptable_stationarity`).
+    Acceptable,
     /// The deadline passed first. The report's `x` is then the feasible iterate of lowest J
     /// seen, if there was one (`max_violation` says whether it is feasible), else the last.
     Timeout,
@@ -312,7 +315,12 @@ pub fn solve_until(
             if late() {
                 continue; // the timeout is reported at the top of the loop
             }
-            return pr.finish(SolverStatus::NumericalError, x, it + 1, &ev);
+            let status = if acceptable(&ev, pr.stationarity, set) {
+                SolverStatus::Acceptable
+            } else {
+                SolverStatus::NumericalError
+            };
+            return pr.finish(status, x, it + 1, &ev);
         };
         x = xn;
         // Trust region: grow after a full step that reached it and matched the model well,
@@ -334,7 +342,18 @@ pub fn solve_until(
         lambda.copy_from_slice(&sol.y_eq);
         ev = pr.evaluate(tr, &x, true);
     }
-    pr.finish(SolverStatus::MaxIterations, x, set.max_iterations, &ev)
+    let status =
+        if acceptable(&ev, pr.stationarity, set) { SolverStatus::Acceptable } else { SolverStatus::MaxIterations };
+    pr.finish(status, x, set.max_iterations, &ev)
+}
+
+/// Within the acceptable tolerances (IPOPT's "solved to acceptable level"): small enough
+/// violations and stationarity that stopping there loses nothing the verifier would not catch.
+fn acceptable(ev: &Evaluation, stationarity: f64, set: &SolverSettings) -> bool {
+    !ev.incomplete
+        && ev.max_defect <= set.acceptable_violation
+        && ev.max_collision <= set.acceptable_violation
+        && stationarity <= set.acceptable_stationarity
 }
 
 /// Collision rows farther than this beyond the required distance cannot become active within

@@ -262,7 +262,7 @@ fn replan(
     let x0 = tr.pack(&controls, &states);
     let deadline = Instant::now() + Duration::from_secs_f64(opt.replan_budget);
     let rep = solve_until(&tr, &x0, &set.solver, &mut ClarabelQp, Some(deadline));
-    if rep.status != SolverStatus::Converged {
+    if !matches!(rep.status, SolverStatus::Converged | SolverStatus::Acceptable) {
         return (Err(format!("{:?}", rep.status).to_lowercase()), rep.iterations);
     }
     let controls: Vec<Control> = (1..=n).map(|i| tr.control(&rep.x, i)).collect();

@@ -365,8 +365,8 @@ pub(crate) fn solve_path(
         tracing::info!(safe = rv.safe, min_clearance = rv.min_clearance, "verified");
         plan.timings.verify += t.elapsed().as_secs_f64();
         plan.status = match rep.status {
-            SolverStatus::Converged if rv.safe => PlanStatus::Success,
-            SolverStatus::Converged => PlanStatus::Unsafe,
+            SolverStatus::Converged | SolverStatus::Acceptable if rv.safe => PlanStatus::Success,
+            SolverStatus::Converged | SolverStatus::Acceptable => PlanStatus::Unsafe,
             SolverStatus::Infeasible => PlanStatus::Infeasible,
             SolverStatus::MaxIterations | SolverStatus::NumericalError => PlanStatus::NotConverged,
             // Out of time: a verified iterate is still a safe plan to fly, just not optimal.

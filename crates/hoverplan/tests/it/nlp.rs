@@ -282,3 +282,23 @@ fn a_time_weight_trades_flight_time_for_effort() {
         .fold(f64::INFINITY, f64::min);
     assert!((score(tf, p.solver.objective) - best).abs() < 1e-12);
 }
+
+#[test]
+fn acceptable_stops_still_face_the_verifier() {
+    use hoverplan::nlp::SolverStatus;
+    let mut s = Scenario::resolve("simple").unwrap();
+    // Absurdly loose acceptable tolerances and one iteration: the solver calls the point
+    // acceptable, but one SQP step from the paper's guess is not a safe flight.
+    s.settings.solver.max_iterations = 1;
+    s.settings.solver.acceptable_violation = 1e9;
+    s.settings.solver.acceptable_stationarity = 1e9;
+    s.settings.solver.fallback_guess = false;
+    let p = hoverplan::plan::plan(&s, 1);
+    assert_eq!(p.solver.status, Some(SolverStatus::Acceptable));
+    assert_eq!(p.status, PlanStatus::Unsafe, "{:?}", p.message);
+    // Off (0): the same stop is reported as the iteration limit.
+    s.settings.solver.acceptable_violation = 0.0;
+    let p = hoverplan::plan::plan(&s, 1);
+    assert_eq!(p.solver.status, Some(SolverStatus::MaxIterations));
+    assert_eq!(p.status, PlanStatus::NotConverged);
+}
