@@ -3,7 +3,7 @@
 //! worlds, after Bouffard & Waslander (2009): a probabilistic roadmap finds the way, a
 //! multiple-shooting NLP turns it into flyable controls.
 //!
-//! Data flows one way: [`scenario`] → [`env`] → roadmap → pre-path → NLP → plan → verify.
+//! Data flows one way: [`scenario`] → [`env`](mod@env) → roadmap → pre-path → NLP → plan → verify.
 
 pub mod atomic;
 pub mod env;
