@@ -126,17 +126,7 @@ impl Environment {
     /// pieces; constraining each piece separately is what lets an optimizer move a segment past a
     /// kink where the nearest triangle changes.
     pub fn segment_triangles_within(&self, a: Vec3, b: Vec3, max_dist: f64) -> Vec<(u32, SegmentClearance)> {
-        let mut out = Vec::new();
-        let mut bound = max_dist;
-        self.traverse_near_segment(a, b, &mut bound, |tri, id, bound| {
-            let (d, ps, t, pt) = super::geometry::segment_triangle(a, b, tri);
-            if d <= *bound {
-                out.push((id, SegmentClearance { distance: d, on_segment: ps, t, on_mesh: pt }));
-            }
-            false
-        });
-        out.sort_by(|x, y| x.1.distance.total_cmp(&y.1.distance).then(x.0.cmp(&y.0)));
-        out
+        self.segment_triangles_near_nearest(a, b, max_dist, f64::INFINITY)
     }
 
     /// The triangles within `band` of the nearest one and within `max_dist` of segment `ab`: the
