@@ -302,3 +302,29 @@ fn acceptable_stops_still_face_the_verifier() {
     assert_eq!(p.solver.status, Some(SolverStatus::MaxIterations));
     assert_eq!(p.status, PlanStatus::NotConverged);
 }
+
+/// MAZE seed 1 is one of the paper's "stuck crossing a wall" cases: in paper mode, from the
+/// tracking guess, a knot chord cuts a corner through a wall, its L_ref is that chord itself, distβ
+/// is 0 and the constraint gives no way out (the paper's Fig. 4), so the solver stops at once
+/// with the violation equal to d_min (from the paper's guess it converges, but the flown curve
+/// between knots is unsafe). The default (flown) constraints plan the same seed to a verified
+/// flight from either guess. Kept as the regression for that failure.
+#[test]
+fn a_seed_stuck_in_a_wall_in_paper_mode_plans_in_the_default_mode() {
+    let mut s = Scenario::resolve("maze").unwrap();
+    let flown = hoverplan::plan::plan(&s, 1);
+    assert_eq!(flown.status, PlanStatus::Success, "{:?}", flown.message);
+    s.settings.solver.fallback_guess = false;
+    s.settings.solver.initial_guess = hoverplan::nlp::InitialGuess::Tracking;
+    let tracked = hoverplan::plan::plan(&s, 1);
+    assert_eq!(tracked.status, PlanStatus::Success, "{:?}", tracked.message);
+    s.settings.solver.collision = hoverplan::nlp::CollisionMode::Paper;
+    let paper = hoverplan::plan::plan(&s, 1);
+    assert_ne!(paper.status, PlanStatus::Success);
+    assert!(
+        (paper.solver.max_violation - s.settings.d_min).abs() < 1e-6,
+        "stuck signature: violation {} = d_min {}",
+        paper.solver.max_violation,
+        s.settings.d_min
+    );
+}
