@@ -21,6 +21,45 @@ pub struct Probe {
     pub objective: Option<f64>,
 }
 
+/// Plans at chosen flight times, recording every probe; one per search, so that a time limit
+/// counts from the start of the whole search (the weighted search runs on after [`min_time`]'s).
+struct Prober<'a> {
+    scenario: &'a Scenario,
+    seed: u64,
+    t0: std::time::Instant,
+    probes: Vec<Probe>,
+}
+
+impl<'a> Prober<'a> {
+    fn new(scenario: &'a Scenario, seed: u64) -> Self {
+        Prober { scenario, seed, t0: std::time::Instant::now(), probes: Vec::new() }
+    }
+
+    /// Seconds left of the scenario's time limit, if it has one.
+    fn remaining(&self) -> Option<f64> {
+        self.scenario.settings.time_limit.map(|t| t - self.t0.elapsed().as_secs_f64())
+    }
+
+    fn out_of_time(&self) -> bool {
+        self.remaining().is_some_and(|r| r <= 0.0)
+    }
+
+    /// The plan at flight time `tf` (with what remains of the time limit), and its scenario.
+    fn at(&mut self, tf: f64) -> (Plan, Scenario) {
+        let mut s = self.scenario.clone();
+        s.settings.final_time = tf;
+        s.settings.time_limit = self.remaining().map(|r| r.max(1e-3));
+        let p = plan(&s, self.seed);
+        tracing::info!(final_time = tf, status = ?p.status, "min-time probe");
+        self.probes.push(Probe {
+            final_time: tf,
+            status: p.status,
+            objective: p.solver.objective.is_finite().then_some(p.solver.objective),
+        });
+        (p, s)
+    }
+}
+
 /// The fastest verified plan found, the scenario with its tf set to that time, and every probe.
 /// `rel_tol` is the bracket's relative width at which the search stops. When even the scenario's
 /// own tf gives no verified plan, that plan is returned as it is.
@@ -28,35 +67,27 @@ pub struct Probe {
 /// With `time_limit` set, it bounds the whole search: each probe gets what remains, and the
 /// search ends with the best verified plan so far when it runs out.
 pub fn min_time(scenario: &Scenario, seed: u64, rel_tol: f64) -> (Plan, Scenario, Vec<Probe>) {
-    let t0 = std::time::Instant::now();
-    let remaining = || scenario.settings.time_limit.map(|t| t - t0.elapsed().as_secs_f64());
-    let mut probes = Vec::new();
-    let at = |tf: f64, probes: &mut Vec<Probe>| {
-        let mut s = scenario.clone();
-        s.settings.final_time = tf;
-        s.settings.time_limit = remaining().map(|r| r.max(1e-3));
-        let p = plan(&s, seed);
-        tracing::info!(final_time = tf, status = ?p.status, "min-time probe");
-        probes.push(Probe {
-            final_time: tf,
-            status: p.status,
-            objective: p.solver.objective.is_finite().then_some(p.solver.objective),
-        });
-        (p, s)
-    };
-    let (mut best, mut best_s) = at(scenario.settings.final_time, &mut probes);
+    let mut prober = Prober::new(scenario, seed);
+    let (p, s) = fastest(&mut prober, rel_tol);
+    (p, s, prober.probes)
+}
+
+/// The bisection of [`min_time`] on `prober`.
+fn fastest(prober: &mut Prober, rel_tol: f64) -> (Plan, Scenario) {
+    let scenario = prober.scenario;
+    let (mut best, mut best_s) = prober.at(scenario.settings.final_time);
     if best.status != PlanStatus::Success {
-        return (best, best_s, probes);
+        return (best, best_s);
     }
     // A rest-to-rest flight of length L at most |a| = g tan(tilt_max) takes at least 2 √(L/a).
     let v = &scenario.settings.vehicle;
-    let length = find_path(scenario, seed).1.map(|r| path_length(&r.refined)).unwrap_or(0.0);
+    let length = find_path(scenario, prober.seed).1.map(|r| path_length(&r.refined)).unwrap_or(0.0);
     let a_max = v.gravity * v.tilt_max.tan();
     let mut lo = (2.0 * (length / a_max).sqrt()).min(scenario.settings.final_time);
     let mut hi = scenario.settings.final_time;
-    while hi - lo > rel_tol * hi && remaining().is_none_or(|r| r > 0.0) {
+    while hi - lo > rel_tol * hi && !prober.out_of_time() {
         let mid = 0.5 * (lo + hi);
-        let (p, s) = at(mid, &mut probes);
+        let (p, s) = prober.at(mid);
         if p.status == PlanStatus::Success {
             hi = mid;
             best = p;
@@ -65,18 +96,20 @@ pub fn min_time(scenario: &Scenario, seed: u64, rel_tol: f64) -> (Plan, Scenario
             lo = mid;
         }
     }
-    (best, best_s, probes)
+    (best, best_s)
 }
 
 /// Trades flight time against control effort: the verified plan minimizing tf + `weight` · J
 /// over tf between the fastest verified time ([`min_time`]) and the scenario's tf, by a
 /// golden-section search (the score falls with J as tf grows, then rises with tf; each probe is an
 /// ordinary verified plan). `weight` is in seconds per unit of J (J is ~1e-4 on the built-ins, so
-/// weights around 1e4 to 1e5 matter). Probes of both searches are returned.
+/// weights around 1e4 to 1e5 matter). Probes of both searches are returned; a time limit covers
+/// both.
 pub fn min_time_weighted(scenario: &Scenario, seed: u64, rel_tol: f64, weight: f64) -> (Plan, Scenario, Vec<Probe>) {
-    let (fast, fast_s, mut probes) = min_time(scenario, seed, rel_tol);
+    let mut prober = Prober::new(scenario, seed);
+    let (fast, fast_s) = fastest(&mut prober, rel_tol);
     if fast.status != PlanStatus::Success || weight <= 0.0 {
-        return (fast, fast_s, probes);
+        return (fast, fast_s, prober.probes);
     }
     let score = |p: &Plan, tf: f64| {
         if p.status == PlanStatus::Success {
@@ -85,43 +118,33 @@ pub fn min_time_weighted(scenario: &Scenario, seed: u64, rel_tol: f64, weight: f
             f64::INFINITY
         }
     };
-    let t0 = std::time::Instant::now();
-    let remaining = || scenario.settings.time_limit.map(|t| t - t0.elapsed().as_secs_f64());
-    let at = |tf: f64, probes: &mut Vec<Probe>| {
-        let mut s = scenario.clone();
-        s.settings.final_time = tf;
-        s.settings.time_limit = remaining().map(|r| r.max(1e-3));
-        let p = plan(&s, seed);
-        probes.push(Probe {
-            final_time: tf,
-            status: p.status,
-            objective: p.solver.objective.is_finite().then_some(p.solver.objective),
-        });
+    let at = |prober: &mut Prober, tf: f64| {
+        let (p, s) = prober.at(tf);
         (score(&p, tf), p, s)
     };
     let mut best = (score(&fast, fast_s.settings.final_time), fast, fast_s);
     let (mut a, mut b) = (best.2.settings.final_time, scenario.settings.final_time);
     const G: f64 = 0.618_033_988_749_895;
     let (mut c, mut d) = (b - G * (b - a), a + G * (b - a));
-    let (mut fc, pc, sc) = at(c, &mut probes);
-    let (mut fd, pd, sd) = at(d, &mut probes);
+    let (mut fc, pc, sc) = at(&mut prober, c);
+    let (mut fd, pd, sd) = at(&mut prober, d);
     for (f, p, s) in [(fc, pc, sc), (fd, pd, sd)] {
         if f < best.0 {
             best = (f, p, s);
         }
     }
-    while b - a > rel_tol * b && remaining().is_none_or(|r| r > 0.0) {
+    while b - a > rel_tol * b && !prober.out_of_time() {
         // Keep the bracket around the better interior point and probe its new partner.
         let (f, p, s) = if fc <= fd {
             (b, d, fd) = (d, c, fc);
             c = b - G * (b - a);
-            let r = at(c, &mut probes);
+            let r = at(&mut prober, c);
             fc = r.0;
             r
         } else {
             (a, c, fc) = (c, d, fd);
             d = a + G * (b - a);
-            let r = at(d, &mut probes);
+            let r = at(&mut prober, d);
             fd = r.0;
             r
         };
@@ -129,5 +152,5 @@ pub fn min_time_weighted(scenario: &Scenario, seed: u64, rel_tol: f64, weight: f
             best = (f, p, s);
         }
     }
-    (best.1, best.2, probes)
+    (best.1, best.2, prober.probes)
 }
