@@ -342,35 +342,25 @@ pub(crate) fn solve_path(
             initial_guess: guess,
             attempts: std::mem::take(&mut plan.solver.attempts),
         };
-        if rep.status == SolverStatus::Timeout
-            && rep.max_violation > set.solver.tol_clearance.max(set.solver.tol_violation)
-        {
-            // Out of time at an infeasible iterate: nothing there can pass verification.
-            plan.status = PlanStatus::Timeout;
-            plan.message = Some(format!(
-                "time limit of {limit} s reached after {} iterations without a feasible iterate (max violation {:.2e})",
-                rep.iterations, rep.max_violation
-            ));
-            plan.solver.attempts.push(Attempt {
-                initial_guess: guess,
-                solver_status: rep.status,
-                iterations: rep.iterations,
-                status: plan.status,
-            });
-            break;
-        }
-        let t = Instant::now();
-        let (rv, _) = tracing::info_span!("verify")
-            .in_scope(|| verify::verify(env, p, &y0, &plan.controls, h, set.goal, set.d_min));
-        tracing::info!(safe = rv.safe, min_clearance = rv.min_clearance, "verified");
-        plan.timings.verify += t.elapsed().as_secs_f64();
+        // Out of time at an infeasible iterate, nothing can pass verification: it is skipped.
+        let hopeless = rep.status == SolverStatus::Timeout
+            && rep.max_violation > set.solver.tol_clearance.max(set.solver.tol_violation);
+        let rv = (!hopeless).then(|| {
+            let t = Instant::now();
+            let (rv, _) = tracing::info_span!("verify")
+                .in_scope(|| verify::verify(env, p, &y0, &plan.controls, h, set.goal, set.d_min));
+            tracing::info!(safe = rv.safe, min_clearance = rv.min_clearance, "verified");
+            plan.timings.verify += t.elapsed().as_secs_f64();
+            rv
+        });
+        let safe = rv.as_ref().is_some_and(|r| r.safe);
         plan.status = match rep.status {
-            SolverStatus::Converged | SolverStatus::Acceptable if rv.safe => PlanStatus::Success,
+            SolverStatus::Converged | SolverStatus::Acceptable if safe => PlanStatus::Success,
             SolverStatus::Converged | SolverStatus::Acceptable => PlanStatus::Unsafe,
             SolverStatus::Infeasible => PlanStatus::Infeasible,
             SolverStatus::MaxIterations | SolverStatus::NumericalError => PlanStatus::NotConverged,
             // Out of time: a verified iterate is still a safe plan to fly, just not optimal.
-            SolverStatus::Timeout if rv.safe => PlanStatus::Success,
+            SolverStatus::Timeout if safe => PlanStatus::Success,
             SolverStatus::Timeout => PlanStatus::Timeout,
         };
         plan.solver.attempts.push(Attempt {
@@ -379,22 +369,29 @@ pub(crate) fn solve_path(
             iterations: rep.iterations,
             status: plan.status,
         });
-        plan.message = (plan.status != PlanStatus::Success || rep.status == SolverStatus::Timeout).then(|| match plan.status {
-            PlanStatus::Success => format!(
+        plan.message = (plan.status != PlanStatus::Success || rep.status == SolverStatus::Timeout).then(|| match (plan.status, &rv) {
+            (PlanStatus::Success, _) => format!(
                 "time limit of {limit} s reached after {} iterations: this is the best verified iterate so far (safe, not optimal)",
                 rep.iterations
             ),
-            PlanStatus::Timeout => format!(
+            (PlanStatus::Timeout, None) => format!(
+                "time limit of {limit} s reached after {} iterations without a feasible iterate (max violation {:.2e})",
+                rep.iterations, rep.max_violation
+            ),
+            (PlanStatus::Timeout, Some(_)) => format!(
                 "time limit of {limit} s reached after {} iterations without a verified plan (max violation {:.2e})",
                 rep.iterations, rep.max_violation
             ),
-            PlanStatus::Unsafe => format!(
+            (PlanStatus::Unsafe, Some(rv)) => format!(
                 "the solver converged but verification failed: min clearance {:.3} m at t = {:.2} s (d_min {}), end error {:.3} m, end speed {:.3} m/s",
                 rv.min_clearance, rv.min_clearance_time, set.d_min, rv.end_position_error, rv.end_speed
             ),
             _ => format!("solver stopped: {:?} after {} iterations, max violation {:.2e}", rep.status, rep.iterations, rep.max_violation),
         });
-        report = Some(rv);
+        if hopeless {
+            break;
+        }
+        report = rv;
         if plan.status == PlanStatus::Success {
             break;
         }
