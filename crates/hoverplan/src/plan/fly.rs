@@ -9,7 +9,7 @@ use crate::env::Vec3;
 use crate::model::{hover_control, hover_state, rk4_states, Control, State};
 use crate::nlp::qp::ClarabelQp;
 use crate::nlp::{solve_until, SolverStatus, Transcription};
-use crate::roadmap::{find_path, path_length};
+use crate::roadmap::{find_path, path_length, point_at_arc_length};
 use crate::scenario::Scenario;
 use crate::verify::{self, END_POS_TOL, END_VEL_TOL};
 use serde::Serialize;
@@ -83,7 +83,7 @@ fn pos(s: &State) -> Vec3 {
     Vec3::new(s[0], s[1], s[2])
 }
 
-/// Arc length of the point of `path` nearest `p`, and the point at arc length `s`.
+/// Arc length of the point of `path` nearest `p`.
 fn project(path: &[Vec3], p: Vec3) -> f64 {
     let (mut best, mut at, mut run) = (f64::INFINITY, 0.0, 0.0);
     for w in path.windows(2) {
@@ -99,21 +99,9 @@ fn project(path: &[Vec3], p: Vec3) -> f64 {
     at
 }
 
-fn point_at(path: &[Vec3], s: f64) -> Vec3 {
-    let mut left = s.max(0.0);
-    for w in path.windows(2) {
-        let l = (w[1] - w[0]).length();
-        if left <= l && l > 0.0 {
-            return w[0] + (w[1] - w[0]) * (left / l);
-        }
-        left -= l;
-    }
-    *path.last().expect("a path has points")
-}
-
 /// The path from arc length `a` to `b`.
 fn piece(path: &[Vec3], a: f64, b: f64) -> Vec<Vec3> {
-    let mut out = vec![point_at(path, a)];
+    let mut out = vec![point_at_arc_length(path, a).0];
     let mut run = 0.0;
     for w in path.windows(2) {
         run += (w[1] - w[0]).length();
@@ -121,7 +109,7 @@ fn piece(path: &[Vec3], a: f64, b: f64) -> Vec<Vec3> {
             out.push(w[1]);
         }
     }
-    out.push(point_at(path, b));
+    out.push(point_at_arc_length(path, b).0);
     out
 }
 
@@ -168,7 +156,7 @@ pub fn fly(scenario: &Scenario, seed: u64, opt: &FlyOptions) -> Flight {
         // Sub-goal: lookahead along the refined path from where the vehicle is.
         let s_now = project(&refined, pos(&y));
         let s_goal = (s_now + opt.lookahead_speed * n as f64 * h).min(total);
-        let sub = if s_goal >= total { goal } else { point_at(&refined, s_goal) };
+        let sub = if s_goal >= total { goal } else { point_at_arc_length(&refined, s_goal).0 };
         let yf = hover_state(p, sub.to_array(), 0.0);
         let t = Instant::now();
         let status = replan(scenario, &y, &yf, &held, &piece(&refined, s_now, s_goal), n, h, substeps, opt, &refined);

@@ -3,22 +3,12 @@
 
 use crate::env::Vec3;
 use crate::model::{hover_control, hover_state, Control, State, VehicleParams};
-use crate::roadmap::path_length;
+use crate::roadmap::{path_length, point_at_arc_length};
 
 /// N hover controls and N + 1 hover knots at arc-length fractions j / N of `path`.
 pub fn arc_length_guess(p: &VehicleParams, path: &[Vec3], n: usize) -> (Vec<Control>, Vec<State>) {
     let total = path_length(path);
-    let at = |s: f64| -> Vec3 {
-        let mut left = s;
-        for w in path.windows(2) {
-            let l = (w[1] - w[0]).length();
-            if left <= l && l > 0.0 {
-                return w[0] + (w[1] - w[0]) * (left / l);
-            }
-            left -= l;
-        }
-        *path.last().expect("a path has points")
-    };
+    let at = |s: f64| point_at_arc_length(path, s).0;
     let states = (0..=n).map(|j| hover_state(p, at(total * j as f64 / n as f64).to_array(), 0.0)).collect();
     (vec![hover_control(p); n], states)
 }
@@ -38,19 +28,7 @@ pub fn tracking_guess(
 ) -> (Vec<Control>, Vec<State>) {
     use crate::model::rk4_interval;
     let total = path_length(path);
-    let at = |s: f64| -> (Vec3, Vec3) {
-        let mut left = s.clamp(0.0, total);
-        for w in path.windows(2) {
-            let l = (w[1] - w[0]).length();
-            if l > 0.0 && left <= l {
-                return (w[0] + (w[1] - w[0]) * (left / l), (w[1] - w[0]) / l);
-            }
-            left -= l;
-        }
-        let k = path.len();
-        let dir = if k >= 2 { (path[k - 1] - path[k - 2]).normalize_or_zero() } else { Vec3::ZERO };
-        (*path.last().expect("a path has points"), dir)
-    };
+    let at = |s: f64| point_at_arc_length(path, s.min(total));
     let profile = |t: f64| -> (Vec3, Vec3) {
         let tau = (t / tf).clamp(0.0, 1.0);
         let s = total * (10.0 * tau.powi(3) - 15.0 * tau.powi(4) + 6.0 * tau.powi(5));

@@ -10,7 +10,7 @@ mod search;
 mod settings;
 
 pub use graph::{Disconnected, Edge, EdgeStatus, NodeId, PrePath, Roadmap};
-pub use refine::{path_length, refine, subdivide};
+pub use refine::{path_length, point_at_arc_length, refine, subdivide};
 pub use settings::{EdgeChecking, RoadmapSettings};
 
 use crate::env::{Environment, Vec3};
