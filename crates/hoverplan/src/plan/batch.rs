@@ -6,7 +6,7 @@
 
 use super::{empty_plan, solve_deadline, solve_path, Plan, PlanStatus, RoadmapSketch};
 use crate::env::Vec3;
-use crate::roadmap::{query_densifying_in, refine, scenario_roadmap, PathResult, Roadmap};
+use crate::roadmap::{query_shared, scenario_roadmap, Roadmap};
 use crate::scenario::{validate_against, Scenario};
 use rayon::prelude::*;
 use std::collections::BTreeMap;
@@ -71,30 +71,8 @@ impl<'a> Batch<'a> {
             return plan;
         };
         let deadline = solve_deadline(&set, t0);
-        let (start, goal) = (Vec3::from(q.start), Vec3::from(q.goal));
         // The shared roadmap first; a private copy is densified only if it has no path.
-        let t = Instant::now();
-        let separated = set.roadmap.same_region_only && !env.same_region(start, goal);
-        let first = if separated { None } else { shared.query(env, start, goal).ok() };
-        let query_s = t.elapsed().as_secs_f64();
-        let path = match first {
-            Some(prepath) => {
-                let t = Instant::now();
-                let refined = refine(env, &prepath.points, set.d_min, set.roadmap.d_incr(set.d_min));
-                Ok(PathResult {
-                    prepath,
-                    refined,
-                    build_s: 0.0,
-                    query_s,
-                    refine_s: t.elapsed().as_secs_f64(),
-                    densify_rounds: 0,
-                })
-            }
-            None => {
-                let mut build_s = 0.0;
-                query_densifying_in(&set, env, &mut shared.clone(), start, goal, &mut build_s, deadline)
-            }
-        };
+        let path = query_shared(&set, env, shared, Vec3::from(q.start), Vec3::from(q.goal), deadline);
         plan.roadmap = RoadmapSketch::default();
         solve_path(&set, env, plan, t0, deadline, path)
     }

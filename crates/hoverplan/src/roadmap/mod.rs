@@ -126,12 +126,8 @@ pub fn query_densifying_in(
     build_s: &mut f64,
     deadline: Option<Instant>,
 ) -> Result<PathResult, RoadmapError> {
-    if set.roadmap.same_region_only && !env.same_region(start, goal) {
-        return Err(RoadmapError::NoPath {
-            nodes: map.nodes().len(),
-            draws: map.draws(),
-            why: Disconnected::Separated,
-        });
+    if let Some(e) = separated(set, env, map, start, goal) {
+        return Err(e);
     }
     let mut query_s = 0.0;
     let mut rounds = 0;
@@ -140,19 +136,7 @@ pub fn query_densifying_in(
         let q = map.query(env, start, goal);
         query_s += t.elapsed().as_secs_f64();
         match q {
-            Ok(prepath) => {
-                let t = Instant::now();
-                let refined = refine(env, &prepath.points, set.d_min, set.roadmap.d_incr(set.d_min));
-                let refine_s = t.elapsed().as_secs_f64();
-                return Ok(PathResult {
-                    prepath,
-                    refined,
-                    build_s: *build_s,
-                    query_s,
-                    refine_s,
-                    densify_rounds: rounds,
-                });
-            }
+            Ok(prepath) => return Ok(refined_result(set, env, prepath, *build_s, query_s, rounds)),
             Err(why) => {
                 if deadline.is_some_and(|d| Instant::now() >= d) {
                     return Err(RoadmapError::Timeout { nodes: map.nodes().len() });
@@ -173,4 +157,55 @@ pub fn query_densifying_in(
             }
         }
     }
+}
+
+/// A query of a roadmap shared read-only (a batch's): `map` as it is, and only if it has no path,
+/// a private copy densified as [`query_densifying_in`] would.
+pub fn query_shared(
+    set: &ScenarioSettings,
+    env: &Environment,
+    map: &Roadmap,
+    start: Vec3,
+    goal: Vec3,
+    deadline: Option<Instant>,
+) -> Result<PathResult, RoadmapError> {
+    if let Some(e) = separated(set, env, map, start, goal) {
+        return Err(e);
+    }
+    let t = Instant::now();
+    let first = map.query(env, start, goal);
+    let query_s = t.elapsed().as_secs_f64();
+    match first {
+        Ok(prepath) => Ok(refined_result(set, env, prepath, 0.0, query_s, 0)),
+        Err(_) => query_densifying_in(set, env, &mut map.clone(), start, goal, &mut 0.0, deadline),
+    }
+}
+
+/// The no-path error when `same_region_only` and a closed mesh separates start from goal.
+fn separated(
+    set: &ScenarioSettings,
+    env: &Environment,
+    map: &Roadmap,
+    start: Vec3,
+    goal: Vec3,
+) -> Option<RoadmapError> {
+    (set.roadmap.same_region_only && !env.same_region(start, goal)).then(|| RoadmapError::NoPath {
+        nodes: map.nodes().len(),
+        draws: map.draws(),
+        why: Disconnected::Separated,
+    })
+}
+
+/// Algorithm 1 on a found pre-path, with the stage's timings so far.
+fn refined_result(
+    set: &ScenarioSettings,
+    env: &Environment,
+    prepath: PrePath,
+    build_s: f64,
+    query_s: f64,
+    densify_rounds: usize,
+) -> PathResult {
+    let t = Instant::now();
+    let refined = refine(env, &prepath.points, set.d_min, set.roadmap.d_incr(set.d_min));
+    PathResult { prepath, refined, build_s, query_s, refine_s: t.elapsed().as_secs_f64(), densify_rounds }
 }
