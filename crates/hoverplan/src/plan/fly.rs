@@ -4,11 +4,11 @@
 //! verified, hover-terminated plan: a replan that fails (or does not verify) is dropped and the
 //! held plan goes on, which at worst brings the vehicle to a safe hover at its sub-goal.
 
-use super::arc_length_guess;
+use super::{arc_length_guess, transcription_of};
 use crate::env::Vec3;
 use crate::model::{hover_control, hover_state, rk4_states, Control, State};
 use crate::nlp::qp::ClarabelQp;
-use crate::nlp::{solve_until, SolverStatus, Transcription};
+use crate::nlp::{solve_until, SolverStatus};
 use crate::roadmap::{find_path, path_length, point_at_arc_length};
 use crate::scenario::Scenario;
 use crate::verify::{self, END_POS_TOL, END_VEL_TOL};
@@ -228,26 +228,7 @@ fn replan(
         (controls, states)
     };
     states[0] = *y;
-    if let Some(last) = states.last_mut() {
-        *last = *yf;
-    }
-    let refs = states.windows(2).map(|w| (pos(&w[0]), pos(&w[1]))).collect();
-    let tr = Transcription {
-        params: p,
-        env: &scenario.env,
-        n,
-        h,
-        substeps,
-        y0: *y,
-        yf: *yf,
-        d_min: set.d_min,
-        mode: set.solver.collision,
-        refs,
-        guide: refined.to_vec(),
-        screen: set.solver.screen_margin,
-        deadline: None,
-    };
-    let x0 = tr.pack(&controls, &states);
+    let (tr, x0) = transcription_of(set, &scenario.env, h, *y, *yf, &controls, states, refined);
     let deadline = Instant::now() + Duration::from_secs_f64(opt.replan_budget);
     let rep = solve_until(&tr, &x0, &set.solver, &mut ClarabelQp, Some(deadline));
     if !matches!(rep.status, SolverStatus::Converged | SolverStatus::Acceptable) {

@@ -186,11 +186,27 @@ pub fn transcription_in<'a>(
     let y0 = hover_state(p, set.start, 0.0);
     let yf = hover_state(p, set.goal, 0.0);
     let substeps = set.integrator.substeps(h);
-    let (controls, mut states) = match guess {
+    let (controls, states) = match guess {
         InitialGuess::Paper => arc_length_guess(p, refined, n),
         InitialGuess::Tracking => tracking_guess(p, refined, n, set.final_time, substeps, &y0),
     };
-    // The last knot is the fixed goal hover, whatever the guess reached.
+    transcription_of(set, env, h, y0, yf, &controls, states, refined)
+}
+
+/// The NLP of `controls.len()` intervals of `h` s from `y0` to the hover `yf` with the scenario's
+/// vehicle, constraints and solver settings, around the collision-free `guide` path; L_ref is the
+/// chord of each interval of the guess `states` (N + 1 knots, the last replaced by `yf`, which
+/// is fixed whatever the guess reached). Returns it with the packed guess.
+pub(crate) fn transcription_of<'a>(
+    set: &'a ScenarioSettings,
+    env: &'a Environment,
+    h: f64,
+    y0: State,
+    yf: State,
+    controls: &[Control],
+    mut states: Vec<State>,
+    guide: &[Vec3],
+) -> (Transcription<'a>, Vec<f64>) {
     if let Some(last) = states.last_mut() {
         *last = yf;
     }
@@ -199,21 +215,21 @@ pub fn transcription_in<'a>(
         .map(|w| (Vec3::new(w[0][0], w[0][1], w[0][2]), Vec3::new(w[1][0], w[1][1], w[1][2])))
         .collect();
     let tr = Transcription {
-        params: p,
+        params: &set.vehicle,
         env,
-        n,
+        n: controls.len(),
         h,
-        substeps,
+        substeps: set.integrator.substeps(h),
         y0,
         yf,
         d_min: set.d_min,
         mode: set.solver.collision,
         refs,
-        guide: refined.to_vec(),
+        guide: guide.to_vec(),
         screen: set.solver.screen_margin,
         deadline: None,
     };
-    let x0 = tr.pack(&controls, &states);
+    let x0 = tr.pack(controls, &states);
     (tr, x0)
 }
 
