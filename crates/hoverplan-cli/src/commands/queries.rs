@@ -76,17 +76,15 @@ pub fn run(s: &Scenario, path: &Path, args: &PlanArgs, load_s: f64) -> anyhow::R
         }
     }
     let t = Instant::now();
-    let (batch_build_s, plans) = super::with_threads(args.flags.threads, || {
+    let (batch, plans) = super::with_threads(args.flags.threads, || {
         let batch = Batch::new(s, &queries);
-        (batch.build_s, batch.plan_all(&queries))
+        let plans = batch.plan_all(&queries);
+        (batch, plans)
     })?;
     let wall = t.elapsed().as_secs_f64();
     hoverplan::atomic::write_atomic_with(out, |w| {
         for (q, p) in queries.iter().zip(&plans) {
-            let mut set = s.settings.clone();
-            set.start = q.start;
-            set.goal = q.goal;
-            writeln!(w, "{}", plan_json_in(s, &set, p, load_s))?;
+            writeln!(w, "{}", plan_json_in(s, &batch.settings_for(q), p, load_s))?;
         }
         Ok(())
     })
@@ -96,7 +94,7 @@ pub fn run(s: &Scenario, path: &Path, args: &PlanArgs, load_s: f64) -> anyhow::R
         "{}: {ok} of {} queries succeeded; roadmap build {:.1} ms, all queries {:.3} s wall ({:.1} queries/s); wrote {}",
         s.name,
         plans.len(),
-        batch_build_s * 1e3,
+        batch.build_s * 1e3,
         wall,
         plans.len() as f64 / wall,
         out.display()

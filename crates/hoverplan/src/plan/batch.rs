@@ -7,7 +7,7 @@
 use super::{empty_plan, solve_deadline, solve_path, Plan, PlanStatus, RoadmapSketch};
 use crate::env::Vec3;
 use crate::roadmap::{query_shared, scenario_roadmap, Roadmap};
-use crate::scenario::{validate_against, Scenario};
+use crate::scenario::{validate_against, Scenario, ScenarioSettings};
 use rayon::prelude::*;
 use std::collections::BTreeMap;
 use std::time::Instant;
@@ -51,12 +51,18 @@ impl<'a> Batch<'a> {
         queries.par_iter().map(|q| self.plan_one(q)).collect()
     }
 
-    /// Plans one query on the shared roadmap of its seed.
-    pub fn plan_one(&self, q: &Query) -> Plan {
-        let t0 = Instant::now();
+    /// The scenario's settings with the query's start and goal: what its plan was made with.
+    pub fn settings_for(&self, q: &Query) -> ScenarioSettings {
         let mut set = self.scenario.settings.clone();
         set.start = q.start;
         set.goal = q.goal;
+        set
+    }
+
+    /// Plans one query on the shared roadmap of its seed.
+    pub fn plan_one(&self, q: &Query) -> Plan {
+        let t0 = Instant::now();
+        let set = self.settings_for(q);
         let seed = q.seed.unwrap_or(self.scenario.settings.seed);
         let mut plan = empty_plan(&set, seed);
         let env = &self.scenario.env;
