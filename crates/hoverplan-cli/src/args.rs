@@ -147,10 +147,7 @@ pub struct PlanArgs {
     /// Write t, state and control at 10 ms resolution as CSV (atomically).
     #[arg(long)]
     pub csv: Option<PathBuf>,
-    /// NLP solver.
-    #[arg(long, value_enum, default_value_t = SolverArg::Sqp)]
-    pub solver: SolverArg,
-    /// Collision mode, initial guess, threads.
+    /// Solver, collision mode, initial guess, threads.
     #[command(flatten)]
     pub flags: SolverFlags,
     /// `effort`: the paper's J at the scenario's tf. `min-time`: the smallest tf (within 2 %)
@@ -173,6 +170,9 @@ pub struct PlanArgs {
 /// Options shared by `plan` and `bench`.
 #[derive(Debug, clap::Args)]
 pub struct SolverFlags {
+    /// NLP solver (default: the scenario's `solver.backend`, sqp unless it says otherwise).
+    #[arg(long, value_enum)]
+    pub solver: Option<SolverArg>,
     /// Collision constraints on the flown curve (sub-step chords) or, as in the paper, on knot chords.
     #[arg(long, value_enum)]
     pub collision: Option<CollisionArg>,

@@ -147,11 +147,39 @@ fn plan_writes_the_plan_json_contract_and_csv() {
 
 #[test]
 fn plan_bad_input_exits_2() {
-    let o = hoverplan(&["plan", "simple", "--solver", "ipopt"]);
-    assert_eq!(o.status.code(), Some(2));
-    assert!(stderr(&o).contains("ipopt"), "{}", stderr(&o));
+    if !cfg!(feature = "ipopt") {
+        // A build without the backend says so and names the feature.
+        let o = hoverplan(&["plan", "simple", "--solver", "ipopt"]);
+        assert_eq!(o.status.code(), Some(2));
+        assert!(stderr(&o).contains("--features ipopt"), "{}", stderr(&o));
+    }
     assert_eq!(hoverplan(&["plan", "no-such.toml"]).status.code(), Some(2));
     assert_eq!(hoverplan(&["bench", "--seeds", "5..1"]).status.code(), Some(2));
+}
+
+#[cfg(feature = "ipopt")]
+#[test]
+fn plan_with_ipopt_writes_its_name_and_a_verified_plan() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("plan.json");
+    let o = hoverplan(&[
+        "plan",
+        "simple",
+        "--seed",
+        "1",
+        "--solver",
+        "ipopt",
+        "--collision",
+        "paper",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}{}", stdout(&o), stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    assert_eq!(v["solver"]["name"], "ipopt");
+    assert_eq!(v["status"], "success");
+    let o = hoverplan(&["verify", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}{}", stdout(&o), stderr(&o));
 }
 
 #[test]

@@ -1,7 +1,7 @@
 //! `hoverplan plan`: the whole planner.
 
 use crate::args::{CollisionArg, GuessArg, ObjectiveArg, PlanArgs, SolverArg, SolverFlags};
-use hoverplan::nlp::{CollisionMode, InitialGuess};
+use hoverplan::nlp::{Backend, CollisionMode, InitialGuess};
 use hoverplan::plan::{min_time_weighted, plan, plan_json, write_csv, Plan, PlanStatus};
 use hoverplan::scenario::Scenario;
 use std::process::ExitCode;
@@ -14,6 +14,15 @@ pub fn apply_overrides(s: &mut Scenario, flags: &SolverFlags) -> anyhow::Result<
             anyhow::bail!("--time-limit {t}: must be a positive number of seconds");
         }
         s.settings.time_limit = Some(t);
+    }
+    if let Some(b) = flags.solver {
+        s.settings.solver.backend = match b {
+            SolverArg::Sqp => Backend::Sqp,
+            SolverArg::Ipopt => Backend::Ipopt,
+        };
+        if let Err((key, why)) = s.settings.solver.validate() {
+            anyhow::bail!("--solver: {key} = {why}");
+        }
     }
     if let Some(c) = flags.collision {
         s.settings.solver.collision = match c {
@@ -31,11 +40,6 @@ pub fn apply_overrides(s: &mut Scenario, flags: &SolverFlags) -> anyhow::Result<
 }
 
 pub fn run(args: PlanArgs, v: super::Verbosity) -> anyhow::Result<ExitCode> {
-    if args.solver == SolverArg::Ipopt {
-        anyhow::bail!(
-            "--solver ipopt: this build has no IPOPT backend (it is planned as the opt-in cargo feature `ipopt`); use --solver sqp"
-        );
-    }
     let t = Instant::now();
     let mut s = Scenario::resolve(&args.scenario)?;
     let load_s = t.elapsed().as_secs_f64();

@@ -88,10 +88,12 @@ fn psd_part(mut a: Block) -> Block {
     out
 }
 
-/// The dynamics' curvature blocks at x with defect multipliers `lambda` (10 per interval), as
-/// upper-triangle triplets in x's columns.
-pub(crate) fn dynamics_curvature(tr: &Transcription, x: &[f64], lambda: &[f64]) -> Vec<(usize, usize, f64)> {
-    let blocks: Vec<Block> = tr.map_intervals(|i| {
+/// ∇²_z(λ_iᵀ Φ) of every interval at x with defect multipliers `lambda` (10 per interval),
+/// symmetrized; with `psd`, each block's positive semidefinite part. `parallel` lets the
+/// intervals run on rayon's pool (see [`Transcription::map_intervals`]); without it they run in
+/// order on the calling thread.
+fn dynamics_blocks(tr: &Transcription, x: &[f64], lambda: &[f64], psd: bool, parallel: bool) -> Vec<Block> {
+    let block = |i: usize| {
         let l = &lambda[10 * (i - 1)..10 * i];
         if l.iter().all(|v| *v == 0.0) {
             return [[0.0; NZ]; NZ];
@@ -116,23 +118,68 @@ pub(crate) fn dynamics_curvature(tr: &Transcription, x: &[f64], lambda: &[f64]) 
                 h[q][p] = s;
             }
         }
-        psd_part(h)
-    });
-    let mut out = Vec::new();
-    for i in 1..=tr.n {
-        let c = cols(tr, i);
-        let b = &blocks[i - 1];
-        for p in 0..NZ {
-            for q in 0..NZ {
-                if let (Some(cp), Some(cq)) = (c[p], c[q]) {
-                    if cp <= cq && b[p][q] != 0.0 {
-                        out.push((cp, cq, b[p][q]));
-                    }
-                }
-            }
+        if psd {
+            psd_part(h)
+        } else {
+            h
         }
+    };
+    if parallel {
+        tr.map_intervals(block)
+    } else {
+        (1..=tr.n).map(block).collect()
     }
-    out
+}
+
+/// The entries (p, q) of interval i's block that land in x, with their columns (c_p ≤ c_q).
+fn block_entries(tr: &Transcription, i: usize) -> impl Iterator<Item = (usize, usize, usize, usize)> {
+    let c = cols(tr, i);
+    (0..NZ).flat_map(move |p| {
+        (0..NZ).filter_map(move |q| match (c[p], c[q]) {
+            (Some(cp), Some(cq)) if cp <= cq => Some((p, q, cp, cq)),
+            _ => None,
+        })
+    })
+}
+
+/// The dynamics' curvature blocks at x with defect multipliers `lambda` (10 per interval), made
+/// positive semidefinite, as upper-triangle triplets in x's columns (zeros left out).
+pub(crate) fn dynamics_curvature(tr: &Transcription, x: &[f64], lambda: &[f64]) -> Vec<(usize, usize, f64)> {
+    let blocks = dynamics_blocks(tr, x, lambda, true, true);
+    (1..=tr.n)
+        .flat_map(|i| {
+            let b = &blocks[i - 1];
+            block_entries(tr, i)
+                .filter(|&(p, q, ..)| b[p][q] != 0.0)
+                .map(|(p, q, cp, cq)| (cp, cq, b[p][q]))
+                .collect::<Vec<_>>()
+        })
+        .collect()
+}
+
+/// The Hessian of the Lagrangian σ J + Σ λ_iᵀ h_i (collision rows' curvature left out, as in
+/// the SQP), not made convex, with a fixed structure: every upper-triangle entry of every
+/// interval's block, zeros included, the cost's diagonal folded into the u_i entries. For
+/// solvers that handle indefiniteness themselves (IPOPT's inertia correction). Runs on the
+/// calling thread (see `nlp::fixed`).
+#[cfg_attr(not(any(feature = "ipopt", test)), allow(dead_code))]
+pub(crate) fn lagrangian_hessian(
+    tr: &Transcription,
+    x: &[f64],
+    sigma: f64,
+    lambda: &[f64],
+) -> Vec<(usize, usize, f64)> {
+    let blocks = dynamics_blocks(tr, x, lambda, false, false);
+    let cost: std::collections::HashMap<(usize, usize), f64> =
+        tr.cost_hessian().into_iter().map(|(r, c, v)| ((r, c), sigma * v)).collect();
+    (1..=tr.n)
+        .flat_map(|i| {
+            let b = &blocks[i - 1];
+            block_entries(tr, i)
+                .map(|(p, q, cp, cq)| (cp, cq, b[p][q] + cost.get(&(cp, cq)).copied().unwrap_or(0.0)))
+                .collect::<Vec<_>>()
+        })
+        .collect()
 }
 
 /// dᵀ H d for H given by its upper-triangle triplets (repeated entries add).
@@ -163,5 +210,55 @@ mod tests {
         assert!((p[0][1] - 3.0 * c * s).abs() < 1e-12);
         assert!((p[2][2] - 1.0).abs() < 1e-12);
         assert!(p[3][3].abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_lagrangian_hessian_matches_differences_of_the_lagrangian_gradient() {
+        use crate::nlp::CollisionMode;
+        let mut s = crate::scenario::Scenario::resolve("simple").unwrap();
+        s.settings.solver.collision = CollisionMode::Paper;
+        let (_, r) = crate::roadmap::find_path(&s, 1);
+        let (tr, x0) = crate::plan::transcription(&s, &r.unwrap().refined);
+        // Off the hover guess, with multipliers of both signs, so every block is nonzero.
+        let x: Vec<f64> =
+            x0.iter().enumerate().map(|(k, v)| v + 0.03 * ((k * 7919 % 13) as f64 / 13.0 - 0.5)).collect();
+        let lambda: Vec<f64> = (0..10 * tr.n).map(|k| ((k * 104729 % 17) as f64 / 17.0 - 0.5) * 0.1).collect();
+        let sigma = 0.7;
+        let h = lagrangian_hessian(&tr, &x, sigma, &lambda);
+        // ∇(σ J + λᵀ h) from the fixed structure's exact first derivatives.
+        let grad = |x: &[f64]| {
+            let ev = tr.evaluate_fixed(x, true);
+            let mut g: Vec<f64> = ev.cost_grad.iter().map(|v| sigma * v).collect();
+            for &(r, c, v) in &ev.jac {
+                if r < lambda.len() {
+                    g[c] += lambda[r] * v;
+                }
+            }
+            g
+        };
+        let n = tr.dim();
+        let mut dense = vec![vec![0.0; n]; n];
+        for &(r, c, v) in &h {
+            assert!(r <= c, "upper triangle");
+            dense[r][c] += v;
+            if r != c {
+                dense[c][r] += v;
+            }
+        }
+        let mut compared = 0;
+        for c in 0..n {
+            let eps = 1e-5;
+            let (mut xp, mut xm) = (x.clone(), x.clone());
+            xp[c] += eps;
+            xm[c] -= eps;
+            let (gp, gm) = (grad(&xp), grad(&xm));
+            for r in 0..n {
+                let fd = (gp[r] - gm[r]) / (2.0 * eps);
+                let ex = dense[r][c];
+                assert!((fd - ex).abs() <= 1e-4 * ex.abs().max(1e-2), "H[{r}][{c}] = {ex}, differences give {fd}");
+                compared += usize::from(ex.abs() > 1e-6);
+            }
+        }
+        assert!(compared > 100, "only {compared} nonzero entries compared");
     }
 }

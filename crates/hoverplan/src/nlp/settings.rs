@@ -1,6 +1,7 @@
 //! NLP and solver settings: the `[solver]` section of a scenario file.
 
 use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
 
 /// Which segments carry the collision constraint.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -24,10 +25,64 @@ pub enum InitialGuess {
     Tracking,
 }
 
+/// Which solver runs the NLP.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Backend {
+    /// hoverplan's own SQP (`nlp::sqp`).
+    Sqp,
+    /// IPOPT, the paper's solver, through its C interface (`nlp::ipopt`); only in builds with
+    /// the cargo feature `ipopt`. It solves the fixed-structure form of the same NLP
+    /// (`nlp::fixed`) with a limited-memory Hessian.
+    Ipopt,
+}
+
+impl Backend {
+    /// The name plan.json's `solver.name` carries.
+    pub fn name(self) -> &'static str {
+        match self {
+            Backend::Sqp => "sqp",
+            Backend::Ipopt => "ipopt",
+        }
+    }
+}
+
+/// The Hessian the IPOPT backend is given.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum IpoptHessian {
+    /// The Lagrangian's Hessian with the dynamics' curvature (the SQP's blocks, not made
+    /// convex: IPOPT corrects the inertia itself) and the collision rows' curvature left out.
+    Dynamics,
+    /// IPOPT's own limited-memory BFGS approximation (`hessian_approximation limited-memory`).
+    LimitedMemory,
+}
+
+/// The value of one IPOPT option, as IPOPT types it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum IpoptOption {
+    /// An integer option (`max_iter = 500`).
+    Int(i64),
+    /// A numeric option (`tol = 1e-8`; write `100.0`, not `100`, for a number).
+    Num(f64),
+    /// A string option (`mu_strategy = "monotone"`).
+    Str(String),
+}
+
 /// Settings of the transcription and of the SQP solver.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct SolverSettings {
+    /// The solver: `sqp` (ours, the default) or `ipopt`.
+    pub backend: Backend,
+    /// With `backend = "ipopt"`: the Hessian it gets, `dynamics` or `limited-memory`.
+    pub ipopt_hessian: IpoptHessian,
+    /// With `backend = "ipopt"`: IPOPT options by name, set after hoverplan's own (so they
+    /// override them), e.g. `[solver.ipopt_options]` with `mu_strategy = "monotone"`. IPOPT
+    /// itself checks names and values when the solve starts.
+    #[serde(skip_serializing_if = "BTreeMap::is_empty")]
+    pub ipopt_options: BTreeMap<String, IpoptOption>,
     /// Collision constraint placement.
     pub collision: CollisionMode,
     /// The first iterate.
@@ -71,6 +126,9 @@ pub struct SolverSettings {
 impl Default for SolverSettings {
     fn default() -> Self {
         SolverSettings {
+            backend: Backend::Sqp,
+            ipopt_hessian: IpoptHessian::Dynamics,
+            ipopt_options: BTreeMap::new(),
             collision: CollisionMode::Flown,
             initial_guess: InitialGuess::Paper,
             fallback_guess: true,
@@ -99,6 +157,31 @@ impl SolverSettings {
                 Err((k, format!("{v} (must be positive)")))
             }
         };
+        if self.backend == Backend::Ipopt && !cfg!(feature = "ipopt") {
+            return Err((
+                "solver.backend",
+                "ipopt (this build has no IPOPT backend: build with `--features ipopt`, which needs IPOPT's C library, \
+                 Debian package coinor-libipopt-dev)"
+                    .into(),
+            ));
+        }
+        for (name, value) in &self.ipopt_options {
+            let ok_name = !name.is_empty() && name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_');
+            if !ok_name {
+                return Err(("solver.ipopt_options", format!("{name:?} (an IPOPT option name: letters, digits, _)")));
+            }
+            let ok = match value {
+                IpoptOption::Int(v) => i32::try_from(*v).is_ok(),
+                IpoptOption::Num(v) => v.is_finite(),
+                IpoptOption::Str(v) => !v.contains('\0'),
+            };
+            if !ok {
+                return Err((
+                    "solver.ipopt_options",
+                    format!("{name} = {value:?} (IPOPT takes a 32-bit integer, a finite number or a string)"),
+                ));
+            }
+        }
         if self.max_iterations == 0 {
             return Err(("solver.max_iterations", "0 (must be at least 1)".into()));
         }

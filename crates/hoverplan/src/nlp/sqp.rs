@@ -57,6 +57,8 @@ pub struct SolveReport {
     pub stationarity: f64,
     /// One entry per iteration.
     pub history: Vec<IterationLog>,
+    /// Why a backend could not run (it then returns its starting point), for the plan's message.
+    pub failure: Option<String>,
 }
 
 /// What one SQP iteration did.
@@ -105,6 +107,7 @@ impl Progress {
             hessian_s: self.hessian_s,
             stationarity: self.stationarity,
             history: self.history,
+            failure: None,
         }
     }
 

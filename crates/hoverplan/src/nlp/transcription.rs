@@ -44,7 +44,14 @@ fn prune_parallel(mut rows: Vec<CollisionRow>) -> Vec<CollisionRow> {
 }
 
 /// c = d − dist_Lref and its gradient for one closest pair: distα when clear, −distβ in contact.
-fn piece(c: &crate::env::SegmentClearance, d_req: f64, a: Vec3, b: Vec3, ra: Vec3, rb: Vec3) -> (f64, Vec3, Vec3) {
+pub(super) fn piece(
+    c: &crate::env::SegmentClearance,
+    d_req: f64,
+    a: Vec3,
+    b: Vec3,
+    ra: Vec3,
+    rb: Vec3,
+) -> (f64, Vec3, Vec3) {
     if c.distance > 0.0 {
         let (ga, gb) = c.gradient();
         (d_req - c.distance, -ga, -gb)
@@ -255,6 +262,55 @@ impl Transcription<'_> {
             .map(|(_, seg)| seg)
     }
 
+    /// L_ref for a segment of interval i in contact: the interval's guess chord (paper mode), or
+    /// the guide segment nearest the segment's midpoint (flown mode), so −distβ pulls it back
+    /// toward known free space.
+    pub(super) fn contact_ref(&self, i: usize, a: Vec3, b: Vec3) -> (Vec3, Vec3) {
+        match self.mode {
+            CollisionMode::Paper => self.refs[i - 1],
+            CollisionMode::Flown => self.guide_segment((a + b) * 0.5).unwrap_or(self.refs[i - 1]),
+        }
+    }
+
+    /// The sparse gradient of a collision piece of interval i with respect to x, from its
+    /// gradients `ga`, `gb` at the segment's end points: the knots' positions (paper mode), or
+    /// sub-step states `ka`, `kb` chained through the interval's sensitivities `jacs` to
+    /// y_{i−1} and u_i (flown mode). Its columns depend on i alone, never on the values.
+    pub(super) fn row_gradient(
+        &self,
+        i: usize,
+        jacs: Option<&[Jac]>,
+        ka: usize,
+        kb: usize,
+        ga: Vec3,
+        gb: Vec3,
+    ) -> Vec<(usize, f64)> {
+        let mut grad: Vec<(usize, f64)> = Vec::with_capacity(NY + NU);
+        match self.mode {
+            CollisionMode::Paper => {
+                for (j, g) in [(i - 1, ga), (i, gb)] {
+                    if let Some(col) = self.y_col(j) {
+                        grad.extend((0..3).map(|r| (col + r, g[r])));
+                    }
+                }
+            }
+            CollisionMode::Flown => {
+                let jacs = jacs.expect("flown rows need the interval's sensitivities");
+                let (ja, jb) = (&jacs[ka], &jacs[kb]);
+                let chain = |cols: usize, f: &dyn Fn(&Jac, usize, usize) -> f64| -> Vec<f64> {
+                    (0..cols).map(|c| (0..3).map(|r| ga[r] * f(ja, r, c) + gb[r] * f(jb, r, c)).sum()).collect()
+                };
+                if let Some(col) = self.y_col(i - 1) {
+                    let dy = chain(NY, &|j, r, c| j.dy[r][c]);
+                    grad.extend(dy.into_iter().enumerate().map(|(c, v)| (col + c, v)));
+                }
+                let du = chain(NU, &|j, r, c| j.du[r][c]);
+                grad.extend(du.into_iter().enumerate().map(|(c, v)| (self.u_col(i) + c, v)));
+            }
+        }
+        grad
+    }
+
     /// The diagonal of ∇²J (upper triangle triplets).
     pub fn cost_hessian(&self) -> Vec<(usize, usize, f64)> {
         (1..=self.n)
@@ -339,7 +395,7 @@ impl Transcription<'_> {
                     CollisionMode::Flown => {
                         let near = self.env.segment_triangles_near_nearest(a, b, reach, KINK_BAND);
                         if near.first().is_some_and(|f| f.1.distance == 0.0) {
-                            let (ga_ref, gb_ref) = self.guide_segment((a + b) * 0.5).unwrap_or((ra, rb));
+                            let (ga_ref, gb_ref) = self.contact_ref(i, a, b);
                             let (v, ga, gb) = piece(&near[0].1, d_req, a, b, ga_ref, gb_ref);
                             cands.push((u64::from(u32::MAX) + ka as u64, ka, kb, v, ga, gb));
                         } else {
@@ -363,31 +419,7 @@ impl Transcription<'_> {
                         }
                         continue;
                     }
-                    let mut grad: Vec<(usize, f64)> = Vec::with_capacity(26);
-                    match self.mode {
-                        CollisionMode::Paper => {
-                            for (j, g) in [(i - 1, ga), (i, gb)] {
-                                if let Some(col) = self.y_col(j) {
-                                    grad.extend((0..3).map(|r| (col + r, g[r])));
-                                }
-                            }
-                        }
-                        CollisionMode::Flown => {
-                            let jacs = jacs.as_ref().expect("derivatives requested");
-                            let (ja, jb) = (&jacs[ka], &jacs[kb]);
-                            let chain = |cols: usize, f: &dyn Fn(&Jac, usize, usize) -> f64| -> Vec<f64> {
-                                (0..cols)
-                                    .map(|c| (0..3).map(|r| ga[r] * f(ja, r, c) + gb[r] * f(jb, r, c)).sum())
-                                    .collect()
-                            };
-                            if let Some(col) = self.y_col(i - 1) {
-                                let dy = chain(NY, &|j, r, c| j.dy[r][c]);
-                                grad.extend(dy.into_iter().enumerate().map(|(c, v)| (col + c, v)));
-                            }
-                            let du = chain(NU, &|j, r, c| j.du[r][c]);
-                            grad.extend(du.into_iter().enumerate().map(|(c, v)| (self.u_col(i) + c, v)));
-                        }
-                    }
+                    let grad = self.row_gradient(i, jacs.as_deref(), ka, kb, ga, gb);
                     rows.push(CollisionRow { value, grad, interval: i, key, chord: ka });
                 }
             }

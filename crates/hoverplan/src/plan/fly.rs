@@ -7,8 +7,7 @@
 use super::{arc_length_guess, transcription_of};
 use crate::env::Vec3;
 use crate::model::{hover_control, hover_state, rk4_states, Control, State};
-use crate::nlp::qp::ClarabelQp;
-use crate::nlp::{solve_until, SolverStatus};
+use crate::nlp::{solve_configured, SolverStatus};
 use crate::roadmap::{find_path, path_length, point_at_arc_length};
 use crate::scenario::Scenario;
 use crate::verify::{self, END_POS_TOL, END_VEL_TOL};
@@ -230,7 +229,7 @@ fn replan(
     states[0] = *y;
     let (tr, x0) = transcription_of(set, &scenario.env, h, *y, *yf, &controls, states, refined);
     let deadline = Instant::now() + Duration::from_secs_f64(opt.replan_budget);
-    let rep = solve_until(&tr, &x0, &set.solver, &mut ClarabelQp, Some(deadline));
+    let rep = solve_configured(&tr, &x0, &set.solver, Some(deadline));
     if !matches!(rep.status, SolverStatus::Converged | SolverStatus::Acceptable) {
         return (Err(format!("{:?}", rep.status).to_lowercase()), rep.iterations);
     }

@@ -16,7 +16,6 @@ pub use min_time::{min_time, min_time_weighted, Probe};
 use crate::env::Environment;
 use crate::env::Vec3;
 use crate::model::{hover_state, Control, State};
-use crate::nlp::qp::ClarabelQp;
 use crate::nlp::{self, InitialGuess, SolverStatus, Transcription};
 use crate::roadmap::{find_path_until, EdgeStatus, Roadmap, RoadmapError};
 use crate::scenario::{Scenario, ScenarioSettings};
@@ -64,7 +63,7 @@ pub struct Timings {
 /// The solver's summary.
 #[derive(Debug, Clone, Serialize)]
 pub struct SolverSummary {
-    /// "sqp".
+    /// The backend: "sqp" or "ipopt".
     pub name: String,
     /// Why it stopped.
     pub status: Option<SolverStatus>,
@@ -255,7 +254,7 @@ pub(crate) fn empty_plan(set: &ScenarioSettings, seed: u64) -> Plan {
         roadmap: RoadmapSketch::default(),
         timings: Timings::default(),
         solver: SolverSummary {
-            name: "sqp".into(),
+            name: set.solver.backend.name().into(),
             status: None,
             iterations: 0,
             objective: f64::NAN,
@@ -339,13 +338,13 @@ pub(crate) fn solve_path(
         }
         let t = Instant::now();
         let (tr, x0) = transcription_in(set, env, &path.refined, guess);
-        let rep = nlp::solve_until(&tr, &x0, &set.solver, &mut ClarabelQp, solve_deadline);
+        let rep = nlp::solve_configured(&tr, &x0, &set.solver, solve_deadline);
         tracing::info!(guess = ?guess, status = ?rep.status, iterations = rep.iterations, objective = rep.objective, "nlp solved");
         plan.timings.nlp += t.elapsed().as_secs_f64();
         plan.controls = (1..=n).map(|i| tr.control(&rep.x, i)).collect();
         plan.states = (0..=n).map(|j| tr.state(&rep.x, j)).collect();
         plan.solver = SolverSummary {
-            name: "sqp".into(),
+            name: set.solver.backend.name().into(),
             status: Some(rep.status),
             iterations: rep.iterations,
             objective: rep.objective,
@@ -402,7 +401,10 @@ pub(crate) fn solve_path(
                 "the solver converged but verification failed: min clearance {:.3} m at t = {:.2} s (d_min {}), end error {:.3} m, end speed {:.3} m/s",
                 rv.min_clearance, rv.min_clearance_time, set.d_min, rv.end_position_error, rv.end_speed
             ),
-            _ => format!("solver stopped: {:?} after {} iterations, max violation {:.2e}", rep.status, rep.iterations, rep.max_violation),
+            _ => match &rep.failure {
+                Some(why) => why.clone(),
+                None => format!("solver stopped: {:?} after {} iterations, max violation {:.2e}", rep.status, rep.iterations, rep.max_violation),
+            },
         });
         if hopeless {
             break;

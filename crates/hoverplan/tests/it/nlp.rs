@@ -146,6 +146,60 @@ fn defect_and_collision_jacobians_match_finite_differences() {
 }
 
 #[test]
+fn the_fixed_structure_matches_the_screened_evaluation_and_finite_differences() {
+    for mode in [CollisionMode::Flown, CollisionMode::Paper] {
+        let mut s = Scenario::resolve("simple").unwrap();
+        s.settings.solver.collision = mode;
+        let (_, r) = find_path(&s, 1);
+        let (tr, x0) = transcription(&s, &r.unwrap().refined);
+        let mut rng = ChaCha8Rng::seed_from_u64(9);
+        let x: Vec<f64> = x0.iter().map(|v| v + rng.random_range(-0.05..0.05)).collect();
+        let ev = tr.evaluate_fixed(&x, true);
+        let m = tr.fixed_constraint_count();
+        assert_eq!(ev.g.len(), m);
+        // Same cost, defects and worst collision value as the SQP's screened evaluation.
+        let screened = tr.evaluate(&x, true);
+        assert_eq!(ev.cost, screened.cost);
+        assert_eq!(&ev.g[..10 * tr.n], &screened.defects[..]);
+        assert!((ev.max_collision - screened.max_collision).abs() <= 1e-12, "{mode:?}");
+        // The structure does not depend on x.
+        let structure =
+            |e: &hoverplan::nlp::fixed::FixedEvaluation| e.jac.iter().map(|t| (t.0, t.1)).collect::<Vec<_>>();
+        assert_eq!(structure(&ev), structure(&tr.evaluate_fixed(&x0, true)), "{mode:?}");
+        let n = tr.dim();
+        let mut dense = vec![vec![0.0; n]; m];
+        for &(r, c, v) in &ev.jac {
+            dense[r][c] += v;
+        }
+        let mut compared = 0;
+        for c in (0..n).step_by(3) {
+            let eps = 1e-6;
+            let (mut xp, mut xm) = (x.clone(), x.clone());
+            xp[c] += eps;
+            xm[c] -= eps;
+            let (gp, gm) = (tr.evaluate_fixed(&xp, false).g, tr.evaluate_fixed(&xm, false).g);
+            assert!(
+                ((tr.evaluate_fixed(&xp, false).cost - tr.evaluate_fixed(&xm, false).cost) / (2.0 * eps)
+                    - ev.cost_grad[c])
+                    .abs()
+                    <= 1e-6
+            );
+            for r in 0..m {
+                let fd = (gp[r] - gm[r]) / (2.0 * eps);
+                // A collision row whose nearest triangle or contact state changed is not comparable.
+                if r >= 10 * tr.n && (gp[r] - ev.g[r]).abs() + (ev.g[r] - gm[r]).abs() > 1e-3 {
+                    continue;
+                }
+                let ex = dense[r][c];
+                assert!((fd - ex).abs() <= 1e-4 * ex.abs().max(1.0), "{mode:?} row {r} col {c}: {ex} vs {fd}");
+                compared += usize::from(ex != 0.0);
+            }
+        }
+        assert!(compared > 100, "{mode:?}: only {compared} entries compared");
+    }
+}
+
+#[test]
 fn simple_plans_verify_and_the_discrete_map_matches_a_1ms_reference() {
     let s = Scenario::resolve("simple").unwrap();
     let p = plan(&s, 1);
@@ -327,4 +381,54 @@ fn a_seed_stuck_in_a_wall_in_paper_mode_plans_in_the_default_mode() {
         paper.solver.max_violation,
         s.settings.d_min
     );
+}
+
+/// IPOPT (feature `ipopt`) on the same NLP: it must reach the SQP's optimum where both
+/// converge, and its failures must be statuses with reasons, not panics.
+#[cfg(feature = "ipopt")]
+mod ipopt {
+    use super::*;
+    use hoverplan::nlp::{ipopt, Backend, IpoptOption};
+
+    #[test]
+    fn ipopt_reaches_the_sqp_optimum_of_a_tiny_problem() {
+        // N = 4: IPOPT needs at least as many variables (42) as equalities (40); N = 3 has 29
+        // for 30, which it rejects as Not_Enough_Degrees_Of_Freedom.
+        let mut s = tiny();
+        s.settings.horizon_steps = 4;
+        let path = [Vec3::from(s.settings.start), Vec3::from(s.settings.goal)];
+        let (tr, x0) = transcription(&s, &path);
+        let sqp = solve(&tr, &x0, &s.settings.solver, &mut ClarabelQp);
+        let rep = ipopt::solve_until(&tr, &x0, &s.settings.solver, None).unwrap();
+        assert_eq!(rep.status, SolverStatus::Converged, "{rep:?}");
+        assert!(rep.max_violation <= 1e-6, "{}", rep.max_violation);
+        assert!(
+            (rep.objective - sqp.objective).abs() <= 1e-4 * sqp.objective,
+            "{} vs {}",
+            rep.objective,
+            sqp.objective
+        );
+    }
+
+    #[test]
+    fn ipopt_plans_simple_in_paper_mode_and_the_plan_verifies() {
+        let mut s = Scenario::resolve("simple").unwrap();
+        s.settings.solver.backend = Backend::Ipopt;
+        s.settings.solver.collision = CollisionMode::Paper;
+        let p = plan(&s, 1);
+        assert_eq!(p.status, PlanStatus::Success, "{:?}", p.message);
+        assert_eq!(p.solver.name, "ipopt");
+        assert!(p.verification.as_ref().unwrap().min_clearance >= s.settings.d_min);
+    }
+
+    #[test]
+    fn an_option_ipopt_rejects_is_named_in_the_plan_message() {
+        let mut s = Scenario::resolve("simple").unwrap();
+        s.settings.solver.backend = Backend::Ipopt;
+        s.settings.solver.ipopt_options.insert("no_such_option".into(), IpoptOption::Int(3));
+        let p = plan(&s, 1);
+        assert_ne!(p.status, PlanStatus::Success);
+        let m = p.message.unwrap_or_default();
+        assert!(m.contains("no_such_option"), "{m}");
+    }
 }
