@@ -176,6 +176,11 @@ pub struct SolverFlags {
     /// Collision constraints on the flown curve (sub-step chords) or, as in the paper, on knot chords.
     #[arg(long, value_enum)]
     pub collision: Option<CollisionArg>,
+    /// What the collision constraint measures on a segment in contact with the mesh: the
+    /// paper's distβ toward a guide segment, or the penetration depth (continuous across
+    /// contact).
+    #[arg(long, value_enum)]
+    pub contact: Option<ContactArg>,
     /// The NLP's first iterate: the paper's hover knots along the path, or a tracked
     /// minimum-jerk profile.
     #[arg(long, value_enum)]
@@ -205,6 +210,15 @@ pub enum SolverArg {
     Sqp,
     /// IPOPT, the paper's solver (needs a build with the `ipopt` feature).
     Ipopt,
+}
+
+/// Contact measures.
+#[derive(Debug, Clone, Copy, ValueEnum)]
+pub enum ContactArg {
+    /// −distβ: the midpoint's distance to L_ref or the nearest refined-path segment (the paper's).
+    Guide,
+    /// −depth: how far the segment must move to stop crossing each triangle.
+    Depth,
 }
 
 /// Initial guesses.

@@ -1,7 +1,7 @@
 //! `hoverplan plan`: the whole planner.
 
-use crate::args::{CollisionArg, GuessArg, ObjectiveArg, PlanArgs, SolverArg, SolverFlags};
-use hoverplan::nlp::{Backend, CollisionMode, InitialGuess};
+use crate::args::{CollisionArg, ContactArg, GuessArg, ObjectiveArg, PlanArgs, SolverArg, SolverFlags};
+use hoverplan::nlp::{Backend, CollisionMode, Contact, InitialGuess};
 use hoverplan::plan::{min_time_weighted, plan, plan_json, write_csv, Plan, PlanStatus};
 use hoverplan::scenario::Scenario;
 use std::process::ExitCode;
@@ -28,6 +28,12 @@ pub fn apply_overrides(s: &mut Scenario, flags: &SolverFlags) -> anyhow::Result<
         s.settings.solver.collision = match c {
             CollisionArg::Flown => CollisionMode::Flown,
             CollisionArg::Paper => CollisionMode::Paper,
+        };
+    }
+    if let Some(c) = flags.contact {
+        s.settings.solver.contact = match c {
+            ContactArg::Guide => Contact::Guide,
+            ContactArg::Depth => Contact::Depth,
         };
     }
     if let Some(g) = flags.initial_guess {

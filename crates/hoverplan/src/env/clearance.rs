@@ -157,6 +157,29 @@ impl Environment {
         out
     }
 
+    /// The deepest crossing of segment `ab` through the mesh: the largest
+    /// [`crossing_depth`](super::geometry::crossing_depth) over the triangles it crosses, with
+    /// its gradient and the triangle's index; `None` when it crosses none.
+    pub fn segment_depth(&self, a: Vec3, b: Vec3) -> Option<(f64, Vec3, Vec3, u32)> {
+        let mut best: Option<(f64, Vec3, Vec3, u32)> = None;
+        let mut bound = 0.0;
+        self.traverse_near_segment(a, b, &mut bound, |tri, id, _| {
+            if let Some((d, ga, gb)) = super::geometry::crossing_depth(a, b, tri) {
+                if best.is_none_or(|x| d > x.0 || (d == x.0 && id < x.3)) {
+                    best = Some((d, ga, gb, id));
+                }
+            }
+            false
+        });
+        best
+    }
+
+    /// Triangle `id`'s corners.
+    pub fn triangle(&self, id: u32) -> [Vec3; 3] {
+        let verts = self.mesh.vertices();
+        self.mesh.indices()[id as usize].map(|k| verts[k as usize])
+    }
+
     /// Visits the triangles whose BVH boxes, inflated by `*bound`, the segment `ab` meets;
     /// `visit` may shrink the bound and returns `true` to stop the traversal.
     fn traverse_near_segment(

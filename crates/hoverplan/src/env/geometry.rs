@@ -135,6 +135,39 @@ pub fn segment_crossing(a: Vec3, b: Vec3, p: Vec3, q: Vec3, r: Vec3) -> Option<(
     (0.0..=1.0).contains(&t).then_some((t, u.min(v).min(1.0 - u - v)))
 }
 
+/// How deep segment `ab` crosses triangle `tri`, with the gradient with respect to `a` and `b`;
+/// `None` when it does not cross. The depth is how far the segment must move to stop crossing:
+/// its nearer end point back to the triangle's plane, or the crossing point out through the
+/// nearest edge, whichever is less. It is 0 exactly where the segment starts touching, so the
+/// signed clearance "distance when clear, −depth when crossing" is continuous across contact,
+/// and its gradient is never zero inside (the paper's dist_Lref jumps there, and its distβ
+/// vanishes in the case of its Fig. 4). Per triangle, so it needs no closed mesh.
+pub fn crossing_depth(a: Vec3, b: Vec3, tri: [Vec3; 3]) -> Option<(f64, Vec3, Vec3)> {
+    let (t, _) = segment_crossing(a, b, tri[0], tri[1], tri[2])?;
+    let n = (tri[1] - tri[0]).cross(tri[2] - tri[0]).normalize();
+    let (sa, sb) = (n.dot(a - tri[0]), n.dot(b - tri[0]));
+    let x = a + (b - a) * t;
+    let mut best = (sa.abs(), n * sa.signum(), Vec3::ZERO);
+    if sb.abs() < best.0 {
+        best = (sb.abs(), Vec3::ZERO, n * sb.signum());
+    }
+    let gap = sa - sb;
+    for k in 0..3 {
+        let (c, _) = closest_on_segment(x, tri[k], tri[(k + 1) % 3]);
+        let e = (x - c).length();
+        if e < best.0 && e > 0.0 && gap.abs() > 0.0 {
+            // e = |x − c| with x = a + t (b − a), t = s_a / (s_a − s_b): ∂e/∂x = u, and x moves
+            // with a and b along the segment and through t.
+            let u = (x - c) / e;
+            let along = (b - a).dot(u);
+            let ga = u * (1.0 - t) + n * (-sb / (gap * gap) * along);
+            let gb = u * t + n * (sa / (gap * gap) * along);
+            best = (e, ga, gb);
+        }
+    }
+    Some(best)
+}
+
 /// Exact distance between segment `ab` and triangle `tri`, with the witness points
 /// `(distance, on_segment, t, on_triangle)`.
 pub fn segment_triangle(a: Vec3, b: Vec3, tri: [Vec3; 3]) -> (f64, Vec3, f64, Vec3) {
@@ -187,5 +220,46 @@ mod tests {
             crossings += usize::from(d == 0.0);
         }
         assert!(crossings > 100, "the sample must include crossing segments");
+    }
+
+    #[test]
+    fn crossing_depth_vanishes_at_contact_and_its_gradient_matches_differences() {
+        let tri = [Vec3::new(0.0, 0.0, 0.0), Vec3::new(2.0, 0.0, 0.0), Vec3::new(0.0, 2.0, 0.0)];
+        // Crossing near the middle, the lower end point nearer the plane: depth = its distance.
+        let (d, ga, gb) = crossing_depth(Vec3::new(0.5, 0.5, -0.1), Vec3::new(0.5, 0.5, 1.0), tri).unwrap();
+        assert!((d - 0.1).abs() < 1e-12 && (ga.z - -1.0).abs() < 1e-12 && gb == Vec3::ZERO, "{d} {ga:?} {gb:?}");
+        // Crossing near an edge: the way out is sideways, through the edge y = 0.
+        let (d, ..) = crossing_depth(Vec3::new(0.5, 0.05, -1.0), Vec3::new(0.5, 0.05, 1.0), tri).unwrap();
+        assert!((d - 0.05).abs() < 1e-12, "{d}");
+        // Leaving through the edge, the depth goes to 0 continuously and the crossing ends.
+        let (d, ..) = crossing_depth(Vec3::new(0.5, 1e-9, -1.0), Vec3::new(0.5, 1e-9, 1.0), tri).unwrap();
+        assert!(d < 1e-8);
+        assert!(crossing_depth(Vec3::new(0.5, -1e-9, -1.0), Vec3::new(0.5, -1e-9, 1.0), tri).is_none());
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        let mut checked = 0;
+        for _ in 0..2000 {
+            let mut v =
+                || Vec3::new(rng.random_range(-1.0..2.0), rng.random_range(-1.0..2.0), rng.random_range(-1.0..1.0));
+            let (a, b) = (v(), v());
+            let Some((d, ga, gb)) = crossing_depth(a, b, tri) else { continue };
+            let eps = 1e-7;
+            for k in 0..3 {
+                let mut e = Vec3::ZERO;
+                e[k] = eps;
+                let f = |a: Vec3, b: Vec3| crossing_depth(a, b, tri).map(|r| r.0);
+                let (Some(pa), Some(ma), Some(pb), Some(mb)) = (f(a + e, b), f(a - e, b), f(a, b + e), f(a, b - e))
+                else {
+                    continue;
+                };
+                // Skip points where the minimum switches between its three options.
+                if ((pa - ma) / (2.0 * eps) - (pa - d) / eps).abs() > 1e-3 {
+                    continue;
+                }
+                assert!(((pa - ma) / (2.0 * eps) - ga[k]).abs() < 1e-5, "∂/∂a{k} at {a:?} {b:?}");
+                assert!(((pb - mb) / (2.0 * eps) - gb[k]).abs() < 1e-5, "∂/∂b{k} at {a:?} {b:?}");
+                checked += 1;
+            }
+        }
+        assert!(checked > 300, "only {checked} derivatives compared");
     }
 }

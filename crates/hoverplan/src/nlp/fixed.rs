@@ -5,13 +5,14 @@
 //! Our SQP screens collision rows and lets their number change between iterations; here every
 //! interval has exactly one collision row, always present: c = d − dist_Lref of its knot chord
 //! (`paper`, exactly the paper's NLP) or the largest such c over its sub-step chords (`flown`:
-//! the SQP's feasible set, as a max of piecewise-smooth functions), with the same required
+//! the SQP's feasible set, as a max of piecewise-smooth functions, the gap segment to the knot
+//! included), with the same required
 //! distance, contact piece and L_ref as [`Transcription::evaluate`], the distance capped at the
 //! screening distance. The constraint vector is
 //! g = [h_1 … h_N, c_1 … c_M] with h = 0 and c ≤ 0; the Jacobian's entries come in the same
 //! order at every x, zeros included.
 
-use super::transcription::{piece, Transcription, W};
+use super::transcription::{Transcription, GAP, W};
 use super::CollisionMode;
 use crate::env::Vec3;
 use crate::model::{hover_control, rk4_interval, rk4_states, Jac, State, NU, NY};
@@ -141,9 +142,10 @@ impl Transcription<'_> {
         let pos = |s: &State| Vec3::new(s[0], s[1], s[2]);
         let segs: Vec<(usize, usize, Vec3, Vec3)> = match self.mode {
             CollisionMode::Paper => vec![(0, 1, pos(&yp), pos(&yi))],
-            CollisionMode::Flown => {
-                (0..self.substeps).map(|k| (k, k + 1, pos(&states[k]), pos(&states[k + 1]))).collect()
-            }
+            CollisionMode::Flown => (0..self.substeps)
+                .map(|k| (k, k + 1, pos(&states[k]), pos(&states[k + 1])))
+                .chain([(self.substeps, GAP, pos(&states[self.substeps]), pos(&yi))])
+                .collect(),
         };
         // The interval's worst segment (the only one in paper mode): max over the sub-step
         // chords keeps the SQP's feasible set with one row per interval. (A row per chord has
@@ -155,10 +157,7 @@ impl Transcription<'_> {
         let mut worst: Option<(f64, usize, usize, Vec3, Vec3)> = None;
         for (ka, kb, a, b) in segs {
             let (value, ga, gb) = match self.env.segment_clearance_within(a, b, reach) {
-                Some(c) => {
-                    let (ra, rb) = self.contact_ref(i, a, b);
-                    piece(&c, d_req, a, b, ra, rb)
-                }
+                Some(c) => self.segment_piece(i, &c, d_req, a, b),
                 None => (d_req - reach, Vec3::ZERO, Vec3::ZERO),
             };
             if worst.as_ref().is_none_or(|w| value > w.0) {
@@ -167,8 +166,19 @@ impl Transcription<'_> {
         }
         let (value, ka, kb, ga, gb) = worst.expect("at least one segment");
         let collision_g = vec![value];
-        let collision_jac =
-            if derivs { vec![(0, self.row_gradient(i, jacs.as_deref(), ka, kb, ga, gb))] } else { Vec::new() };
+        let collision_jac = if derivs {
+            let mut grad = self.row_gradient(i, jacs.as_deref(), ka, kb, ga, gb);
+            // The gap segment's gradient reaches y_i's position: every flown row carries those
+            // columns (as zeros when another segment is the worst), so the structure is fixed.
+            if self.mode == CollisionMode::Flown && kb != GAP {
+                if let Some(col) = self.y_col(i) {
+                    grad.extend((0..3).map(|r| (col + r, 0.0)));
+                }
+            }
+            vec![(0, grad)]
+        } else {
+            Vec::new()
+        };
         IntervalPart { g, jac, collision_g, collision_jac }
     }
 }

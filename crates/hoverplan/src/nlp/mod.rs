@@ -10,7 +10,7 @@ mod settings;
 pub mod sqp;
 pub mod transcription;
 
-pub use settings::{Backend, CollisionMode, InitialGuess, IpoptHessian, IpoptOption, SolverSettings};
+pub use settings::{Backend, CollisionMode, Contact, InitialGuess, IpoptHessian, IpoptOption, SolverSettings};
 pub use sqp::{solve, solve_until, SolveReport, SolverStatus};
 pub use transcription::{Evaluation, Transcription};
 

@@ -14,6 +14,21 @@ pub enum CollisionMode {
     Flown,
 }
 
+/// What the collision constraint measures on a segment that touches or crosses the mesh.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Contact {
+    /// The paper's −distβ: the distance from the segment's midpoint to a reference segment
+    /// (L_ref in paper mode; the nearest refined-path segment in flown mode). It jumps at
+    /// contact, and in paper mode vanishes when the midpoint lies on L_ref (its Fig. 4).
+    Guide,
+    /// −depth: how far the segment must move to stop crossing each triangle it crosses (its
+    /// nearer end point back to the plane, or the crossing point out through an edge).
+    /// Continuous across contact, never without a direction out; per triangle, so open soups
+    /// work as well as closed meshes.
+    Depth,
+}
+
 /// How the NLP's first iterate is built.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -85,6 +100,8 @@ pub struct SolverSettings {
     pub ipopt_options: BTreeMap<String, IpoptOption>,
     /// Collision constraint placement.
     pub collision: CollisionMode,
+    /// The measure in contact: `guide` (the paper's distβ) or `depth`.
+    pub contact: Contact,
     /// The first iterate.
     pub initial_guess: InitialGuess,
     /// When the solve from `initial_guess` gives no verified plan, solve once more from the
@@ -130,6 +147,7 @@ impl Default for SolverSettings {
             ipopt_hessian: IpoptHessian::Dynamics,
             ipopt_options: BTreeMap::new(),
             collision: CollisionMode::Flown,
+            contact: Contact::Guide,
             initial_guess: InitialGuess::Paper,
             fallback_guess: true,
             max_iterations: 200,

@@ -6,8 +6,8 @@
 //! Collision constraints c = d − dist_Lref(L_ab) ≤ 0, on knot chords (`paper`) or on the chords
 //! between RK4 sub-step states with d enlarged by the flown curve's deviation bound (`flown`).
 
-use super::CollisionMode;
-use crate::env::{dist_beta, Environment, Vec3};
+use super::{CollisionMode, Contact};
+use crate::env::{dist_beta, Environment, SegmentClearance, Vec3};
 use crate::model::{hover_control, rk4_interval, rk4_states, Control, Jac, State, VehicleParams, NU, NY};
 use rayon::prelude::*;
 
@@ -43,28 +43,43 @@ fn prune_parallel(mut rows: Vec<CollisionRow>) -> Vec<CollisionRow> {
     kept.into_iter().map(|(r, _)| r).collect()
 }
 
-/// c = d − dist_Lref and its gradient for one closest pair: distα when clear, −distβ in contact.
-pub(super) fn piece(
-    c: &crate::env::SegmentClearance,
-    d_req: f64,
-    a: Vec3,
-    b: Vec3,
-    ra: Vec3,
-    rb: Vec3,
-) -> (f64, Vec3, Vec3) {
-    if c.distance > 0.0 {
-        let (ga, gb) = c.gradient();
-        (d_req - c.distance, -ga, -gb)
-    } else {
-        let (db, ga, gb) = dist_beta(a, b, ra, rb);
-        (d_req + db, ga, gb)
-    }
+/// c = d − distα and its gradient for a closest pair clear of the mesh.
+fn clear_piece(c: &SegmentClearance, d_req: f64) -> (f64, Vec3, Vec3) {
+    let (ga, gb) = c.gradient();
+    (d_req - c.distance, -ga, -gb)
 }
 
 /// Sub-steps per call below which the interval loop runs on one thread. Measured (solver s,
 /// medians over seeds 1..5): SIMPLE's 10 × 80 gained nothing from a second thread (0.089 s on
 /// one, 0.117 s on two), TWOSTOREY's 22 × 80 did (0.358 s → 0.268 s).
 const PARALLEL_WORK: usize = 1200;
+
+/// For each interval between consecutive `knots`, the guide segments it covers (see
+/// [`Transcription::guide_spans`]): each knot is placed on its nearest guide segment, searching
+/// forward from the previous knot's so the spans follow the guide in order.
+pub fn guide_spans(guide: &[Vec3], knots: &[Vec3]) -> Vec<(usize, usize)> {
+    let segs = guide.len().saturating_sub(1);
+    if segs == 0 {
+        return Vec::new();
+    }
+    let mut at = Vec::with_capacity(knots.len());
+    let mut from = 0;
+    for &p in knots {
+        let k = (from..segs)
+            .map(|k| (k, (crate::env::geometry::closest_on_segment(p, guide[k], guide[k + 1]).0 - p).length()))
+            .min_by(|x, y| x.1.total_cmp(&y.1).then(x.0.cmp(&y.0)))
+            .map_or(from, |(k, _)| k);
+        at.push(k);
+        from = k;
+    }
+    at.windows(2).map(|w| (w[0].saturating_sub(1), (w[1] + 1).min(segs - 1))).collect()
+}
+
+/// The `kb` of a flown interval's gap segment: from its last sub-step state Φ(y_{i−1}, u_i) to
+/// the knot y_i. The defect closes it at convergence (it is then a point that the last chord
+/// already constrains), but before that a knot can sit across a wall from where its interval
+/// ends, and nothing else would keep the closing defect from tunnelling through the wall.
+pub(super) const GAP: usize = usize::MAX;
 
 /// The cost weights W = diag(1, 1, 10).
 pub const W: [f64; 3] = [1.0, 1.0, 10.0];
@@ -135,12 +150,18 @@ pub struct Transcription<'a> {
     pub d_min: f64,
     /// Constraint placement.
     pub mode: CollisionMode,
+    /// The measure on a segment in contact.
+    pub contact: Contact,
     /// L_ref,i: the initial guess's chord of each interval.
     pub refs: Vec<(Vec3, Vec3)>,
     /// The collision-free guide path (the refined path). In flown mode a sub-step chord in
     /// contact takes as L_ref the guide segment nearest its midpoint, so −distβ pulls it back
     /// toward known free space; empty means "use `refs`".
     pub guide: Vec<Vec3>,
+    /// Per interval, the guide segments (first, last index) its guess covers, one more on each
+    /// side: a chord in contact is pulled toward the part of the guide it is meant to fly, not
+    /// toward a nearer leg of the path on the far side of a wall. Empty: the whole guide.
+    pub guide_spans: Vec<(usize, usize)>,
     /// Screening margin beyond the required distance, m.
     pub screen: f64,
     /// Past this instant, evaluations skip the remaining collision queries and say so
@@ -253,13 +274,57 @@ impl Transcription<'_> {
         }
     }
 
-    /// The guide segment nearest `p`, if there is a guide.
-    fn guide_segment(&self, p: Vec3) -> Option<(Vec3, Vec3)> {
+    /// The guide segment nearest `p` among those interval i's guess covers (all of them
+    /// without `guide_spans`), if there is a guide.
+    fn guide_segment(&self, i: usize, p: Vec3) -> Option<(Vec3, Vec3)> {
+        let (lo, hi) = self.guide_spans.get(i - 1).copied().unwrap_or((0, usize::MAX));
         self.guide
             .windows(2)
-            .map(|w| ((crate::env::geometry::closest_on_segment(p, w[0], w[1]).0 - p).length(), (w[0], w[1])))
+            .enumerate()
+            .filter(|(k, _)| (lo..=hi).contains(k))
+            .map(|(_, w)| ((crate::env::geometry::closest_on_segment(p, w[0], w[1]).0 - p).length(), (w[0], w[1])))
             .min_by(|x, y| x.0.total_cmp(&y.0))
             .map(|(_, seg)| seg)
+    }
+
+    /// c and its gradient (∂/∂a, ∂/∂b) for segment `ab` of interval i whose closest pair with
+    /// the mesh is `c`: d − distα when clear; in contact, d + distβ (`guide`) or d + the
+    /// deepest crossing's depth (`depth`).
+    pub(super) fn segment_piece(
+        &self,
+        i: usize,
+        c: &SegmentClearance,
+        d_req: f64,
+        a: Vec3,
+        b: Vec3,
+    ) -> (f64, Vec3, Vec3) {
+        if c.distance > 0.0 {
+            return clear_piece(c, d_req);
+        }
+        match self.contact {
+            Contact::Guide => {
+                let (ra, rb) = self.contact_ref(i, a, b);
+                let (db, ga, gb) = dist_beta(a, b, ra, rb);
+                (d_req + db, ga, gb)
+            }
+            Contact::Depth => match self.env.segment_depth(a, b) {
+                Some((depth, ga, gb, _)) => (d_req + depth, ga, gb),
+                // Touching without crossing: depth 0.
+                None => (d_req, Vec3::ZERO, Vec3::ZERO),
+            },
+        }
+    }
+
+    /// c for segment `ab` against one triangle whose closest pair is `c`: d − distα when clear,
+    /// d + the crossing depth when it crosses (the per-triangle piece of `depth`).
+    fn triangle_piece(&self, id: u32, c: &SegmentClearance, d_req: f64, a: Vec3, b: Vec3) -> (f64, Vec3, Vec3) {
+        if c.distance > 0.0 {
+            return clear_piece(c, d_req);
+        }
+        match crate::env::geometry::crossing_depth(a, b, self.env.triangle(id)) {
+            Some((depth, ga, gb)) => (d_req + depth, ga, gb),
+            None => (d_req, Vec3::ZERO, Vec3::ZERO),
+        }
     }
 
     /// L_ref for a segment of interval i in contact: the interval's guess chord (paper mode), or
@@ -268,7 +333,7 @@ impl Transcription<'_> {
     pub(super) fn contact_ref(&self, i: usize, a: Vec3, b: Vec3) -> (Vec3, Vec3) {
         match self.mode {
             CollisionMode::Paper => self.refs[i - 1],
-            CollisionMode::Flown => self.guide_segment((a + b) * 0.5).unwrap_or(self.refs[i - 1]),
+            CollisionMode::Flown => self.guide_segment(i, (a + b) * 0.5).unwrap_or(self.refs[i - 1]),
         }
     }
 
@@ -296,9 +361,12 @@ impl Transcription<'_> {
             }
             CollisionMode::Flown => {
                 let jacs = jacs.expect("flown rows need the interval's sensitivities");
-                let (ja, jb) = (&jacs[ka], &jacs[kb]);
+                // The gap segment's far end is the knot y_i itself, not a sub-step state.
+                let (ja, jb, gb_knot) =
+                    if kb == GAP { (&jacs[ka], &jacs[ka], gb) } else { (&jacs[ka], &jacs[kb], Vec3::ZERO) };
+                let gb_chain = if kb == GAP { Vec3::ZERO } else { gb };
                 let chain = |cols: usize, f: &dyn Fn(&Jac, usize, usize) -> f64| -> Vec<f64> {
-                    (0..cols).map(|c| (0..3).map(|r| ga[r] * f(ja, r, c) + gb[r] * f(jb, r, c)).sum()).collect()
+                    (0..cols).map(|c| (0..3).map(|r| ga[r] * f(ja, r, c) + gb_chain[r] * f(jb, r, c)).sum()).collect()
                 };
                 if let Some(col) = self.y_col(i - 1) {
                     let dy = chain(NY, &|j, r, c| j.dy[r][c]);
@@ -306,6 +374,11 @@ impl Transcription<'_> {
                 }
                 let du = chain(NU, &|j, r, c| j.du[r][c]);
                 grad.extend(du.into_iter().enumerate().map(|(c, v)| (self.u_col(i) + c, v)));
+                if kb == GAP {
+                    if let Some(col) = self.y_col(i) {
+                        grad.extend((0..3).map(|r| (col + r, gb_knot[r])));
+                    }
+                }
             }
         }
         grad
@@ -359,7 +432,6 @@ impl Transcription<'_> {
             };
             let mut rows = Vec::new();
             let mut slack = f64::INFINITY;
-            let (ra, rb) = self.refs[i - 1];
             let pos = |s: &State| Vec3::new(s[0], s[1], s[2]);
             if self.deadline.is_some_and(|d| std::time::Instant::now() >= d) {
                 let end = *states.last().expect("non-empty");
@@ -369,7 +441,7 @@ impl Transcription<'_> {
             // The segments and, per end point, the gradient map: (column, Jacobian rows 0..3).
             let segs: Vec<(usize, usize)> = match self.mode {
                 CollisionMode::Paper => vec![(0, 1)],
-                CollisionMode::Flown => (0..self.substeps).map(|k| (k, k + 1)).collect(),
+                CollisionMode::Flown => (0..self.substeps).map(|k| (k, k + 1)).chain([(self.substeps, GAP)]).collect(),
             };
             let yi = self.state(x, i);
             // Candidate pieces (key, ka, kb, value, ∂/∂a, ∂/∂b). Paper mode: one per interval,
@@ -383,25 +455,26 @@ impl Transcription<'_> {
             for (ka, kb) in segs {
                 let (a, b) = match self.mode {
                     CollisionMode::Paper => (pos(&yp), pos(&yi)),
+                    CollisionMode::Flown if kb == GAP => (pos(&states[ka]), pos(&yi)),
                     CollisionMode::Flown => (pos(&states[ka]), pos(&states[kb])),
                 };
                 match self.mode {
                     CollisionMode::Paper => {
                         if let Some(c) = self.env.segment_clearance_within(a, b, reach) {
-                            let (v, ga, gb) = piece(&c, d_req, a, b, ra, rb);
+                            let (v, ga, gb) = self.segment_piece(i, &c, d_req, a, b);
                             cands.push((0, ka, kb, v, ga, gb));
                         }
                     }
                     CollisionMode::Flown => {
                         let near = self.env.segment_triangles_near_nearest(a, b, reach, KINK_BAND);
-                        if near.first().is_some_and(|f| f.1.distance == 0.0) {
-                            let (ga_ref, gb_ref) = self.contact_ref(i, a, b);
-                            let (v, ga, gb) = piece(&near[0].1, d_req, a, b, ga_ref, gb_ref);
+                        let in_contact = near.first().is_some_and(|f| f.1.distance == 0.0);
+                        if in_contact && self.contact == Contact::Guide {
+                            let (v, ga, gb) = self.segment_piece(i, &near[0].1, d_req, a, b);
                             cands.push((u64::from(u32::MAX) + ka as u64, ka, kb, v, ga, gb));
                         } else {
                             let cut = near.first().map(|f| f.1.distance + KINK_BAND).unwrap_or(0.0);
                             for (id, c) in near.into_iter().take_while(|(_, c)| c.distance <= cut) {
-                                let (v, ga, gb) = piece(&c, d_req, a, b, ra, rb);
+                                let (v, ga, gb) = self.triangle_piece(id, &c, d_req, a, b);
                                 cands.push((u64::from(id), ka, kb, v, ga, gb));
                             }
                         }

@@ -209,10 +209,8 @@ pub(crate) fn transcription_of<'a>(
     if let Some(last) = states.last_mut() {
         *last = yf;
     }
-    let refs: Vec<(Vec3, Vec3)> = states
-        .windows(2)
-        .map(|w| (Vec3::new(w[0][0], w[0][1], w[0][2]), Vec3::new(w[1][0], w[1][1], w[1][2])))
-        .collect();
+    let knots: Vec<Vec3> = states.iter().map(|s| Vec3::new(s[0], s[1], s[2])).collect();
+    let refs: Vec<(Vec3, Vec3)> = knots.windows(2).map(|w| (w[0], w[1])).collect();
     let tr = Transcription {
         params: &set.vehicle,
         env,
@@ -223,8 +221,10 @@ pub(crate) fn transcription_of<'a>(
         yf,
         d_min: set.d_min,
         mode: set.solver.collision,
+        contact: set.solver.contact,
         refs,
         guide: guide.to_vec(),
+        guide_spans: crate::nlp::transcription::guide_spans(guide, &knots),
         screen: set.solver.screen_margin,
         deadline: None,
     };
