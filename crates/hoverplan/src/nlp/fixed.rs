@@ -144,7 +144,7 @@ impl Transcription<'_> {
             CollisionMode::Paper => vec![(0, 1, pos(&yp), pos(&yi))],
             CollisionMode::Flown => (0..self.substeps)
                 .map(|k| (k, k + 1, pos(&states[k]), pos(&states[k + 1])))
-                .chain([(self.substeps, GAP, pos(&states[self.substeps]), pos(&yi))])
+                .chain(self.gap_rows.then(|| (self.substeps, GAP, pos(&states[self.substeps]), pos(&yi))))
                 .collect(),
         };
         // The interval's worst segment (the only one in paper mode): max over the sub-step
@@ -170,7 +170,7 @@ impl Transcription<'_> {
             let mut grad = self.row_gradient(i, jacs.as_deref(), ka, kb, ga, gb);
             // The gap segment's gradient reaches y_i's position: every flown row carries those
             // columns (as zeros when another segment is the worst), so the structure is fixed.
-            if self.mode == CollisionMode::Flown && kb != GAP {
+            if self.mode == CollisionMode::Flown && self.gap_rows && kb != GAP {
                 if let Some(col) = self.y_col(i) {
                     grad.extend((0..3).map(|r| (col + r, 0.0)));
                 }

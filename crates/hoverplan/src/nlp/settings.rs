@@ -107,6 +107,10 @@ pub struct SolverSettings {
     /// When the solve from `initial_guess` gives no verified plan, solve once more from the
     /// other guess.
     pub fallback_guess: bool,
+    /// Flown mode: when no guess gives a verified plan, solve from each guess once more with
+    /// collision rows on the gaps between an interval's end and its knot, where they cross the
+    /// mesh (a knot left across a wall otherwise lets the closing defect tunnel through it).
+    pub gap_fallback: bool,
     /// SQP iteration limit.
     pub max_iterations: usize,
     /// Largest dynamics defect accepted at convergence (m, m/s, rad, N).
@@ -150,6 +154,7 @@ impl Default for SolverSettings {
             contact: Contact::Guide,
             initial_guess: InitialGuess::Paper,
             fallback_guess: true,
+            gap_fallback: true,
             max_iterations: 200,
             tol_violation: 1e-6,
             tol_clearance: 1e-4,

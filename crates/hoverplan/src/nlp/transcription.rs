@@ -79,6 +79,8 @@ pub fn guide_spans(guide: &[Vec3], knots: &[Vec3]) -> Vec<(usize, usize)> {
 /// the knot y_i. The defect closes it at convergence (it is then a point that the last chord
 /// already constrains), but before that a knot can sit across a wall from where its interval
 /// ends, and nothing else would keep the closing defect from tunnelling through the wall.
+/// Measured on MAZE seeds 1..100: the gap rows rescue seeds 15, 58 and 72 and lose seeds 5 and
+/// 78, so the planner adds them only in its fallback attempts (`solver.gap_fallback`).
 pub(super) const GAP: usize = usize::MAX;
 
 /// The cost weights W = diag(1, 1, 10).
@@ -158,6 +160,9 @@ pub struct Transcription<'a> {
     /// contact takes as L_ref the guide segment nearest its midpoint, so −distβ pulls it back
     /// toward known free space; empty means "use `refs`".
     pub guide: Vec<Vec3>,
+    /// Flown mode: also constrain each interval's gap segment (see [`GAP`]) where it crosses the
+    /// mesh.
+    pub gap_rows: bool,
     /// Per interval, the guide segments (first, last index) its guess covers, one more on each
     /// side: a chord in contact is pulled toward the part of the guide it is meant to fly, not
     /// toward a nearer leg of the path on the far side of a wall. Empty: the whole guide.
@@ -441,7 +446,10 @@ impl Transcription<'_> {
             // The segments and, per end point, the gradient map: (column, Jacobian rows 0..3).
             let segs: Vec<(usize, usize)> = match self.mode {
                 CollisionMode::Paper => vec![(0, 1)],
-                CollisionMode::Flown => (0..self.substeps).map(|k| (k, k + 1)).chain([(self.substeps, GAP)]).collect(),
+                CollisionMode::Flown => {
+                    let gap = self.gap_rows.then_some((self.substeps, GAP));
+                    (0..self.substeps).map(|k| (k, k + 1)).chain(gap).collect()
+                }
             };
             let yi = self.state(x, i);
             // Candidate pieces (key, ka, kb, value, ∂/∂a, ∂/∂b). Paper mode: one per interval,
@@ -468,6 +476,11 @@ impl Transcription<'_> {
                     CollisionMode::Flown => {
                         let near = self.env.segment_triangles_near_nearest(a, b, reach, KINK_BAND);
                         let in_contact = near.first().is_some_and(|f| f.1.distance == 0.0);
+                        if kb == GAP && !in_contact {
+                            // The gap only matters where it tunnels; near a wall it is no part
+                            // of the flown path and would only get in the way.
+                            continue;
+                        }
                         if in_contact && self.contact == Contact::Guide {
                             let (v, ga, gb) = self.segment_piece(i, &near[0].1, d_req, a, b);
                             cands.push((u64::from(u32::MAX) + ka as u64, ka, kb, v, ga, gb));

@@ -95,6 +95,8 @@ pub struct SolverSummary {
 pub struct Attempt {
     /// The guess it started from.
     pub initial_guess: InitialGuess,
+    /// Whether the gap segments carried collision rows (the fallback attempts).
+    pub gap_rows: bool,
     /// How the solver stopped.
     pub solver_status: SolverStatus,
     /// SQP iterations.
@@ -224,6 +226,7 @@ pub(crate) fn transcription_of<'a>(
         contact: set.solver.contact,
         refs,
         guide: guide.to_vec(),
+        gap_rows: false,
         guide_spans: crate::nlp::transcription::guide_spans(guide, &knots),
         screen: set.solver.screen_margin,
         deadline: None,
@@ -327,19 +330,25 @@ pub(crate) fn solve_path(
             InitialGuess::Tracking => InitialGuess::Paper,
         });
     }
+    // Then, in flown mode, the same guesses with rows on the gap segments.
+    let mut attempts: Vec<(InitialGuess, bool)> = guesses.iter().map(|&g| (g, false)).collect();
+    if set.solver.gap_fallback && set.solver.collision == nlp::CollisionMode::Flown {
+        attempts.extend(guesses.iter().map(|&g| (g, true)));
+    }
     let mut report = None;
     let limit = set.time_limit.unwrap_or(f64::INFINITY);
     // What stands if the time runs out before the first solve.
     plan.status = PlanStatus::Timeout;
     plan.message = Some(format!("time limit of {limit} s reached after the roadmap, before the NLP"));
-    for guess in guesses {
+    for (guess, gap_rows) in attempts {
         if solve_deadline.is_some_and(|d| Instant::now() >= d) {
             break;
         }
         let t = Instant::now();
-        let (tr, x0) = transcription_in(set, env, &path.refined, guess);
+        let (mut tr, x0) = transcription_in(set, env, &path.refined, guess);
+        tr.gap_rows = gap_rows;
         let rep = nlp::solve_configured(&tr, &x0, &set.solver, solve_deadline);
-        tracing::info!(guess = ?guess, status = ?rep.status, iterations = rep.iterations, objective = rep.objective, "nlp solved");
+        tracing::info!(guess = ?guess, gap_rows, status = ?rep.status, iterations = rep.iterations, objective = rep.objective, "nlp solved");
         plan.timings.nlp += t.elapsed().as_secs_f64();
         plan.controls = (1..=n).map(|i| tr.control(&rep.x, i)).collect();
         plan.states = (0..=n).map(|j| tr.state(&rep.x, j)).collect();
@@ -380,6 +389,7 @@ pub(crate) fn solve_path(
         };
         plan.solver.attempts.push(Attempt {
             initial_guess: guess,
+            gap_rows,
             solver_status: rep.status,
             iterations: rep.iterations,
             status: plan.status,

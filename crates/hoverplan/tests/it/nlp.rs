@@ -104,16 +104,18 @@ fn a_perturbed_guess_converges_to_the_same_objective() {
 #[test]
 fn defect_and_collision_jacobians_match_finite_differences() {
     use hoverplan::nlp::Contact;
-    for (mode, contact) in [
-        (CollisionMode::Flown, Contact::Guide),
-        (CollisionMode::Paper, Contact::Guide),
-        (CollisionMode::Flown, Contact::Depth),
+    for (mode, contact, gap_rows) in [
+        (CollisionMode::Flown, Contact::Guide, false),
+        (CollisionMode::Paper, Contact::Guide, false),
+        (CollisionMode::Flown, Contact::Depth, false),
+        (CollisionMode::Flown, Contact::Guide, true),
     ] {
         let mut s = Scenario::resolve("simple").unwrap();
         s.settings.solver.collision = mode;
         s.settings.solver.contact = contact;
         let (_, r) = find_path(&s, 1);
-        let (tr, x0) = transcription(&s, &r.unwrap().refined);
+        let (mut tr, x0) = transcription(&s, &r.unwrap().refined);
+        tr.gap_rows = gap_rows;
         // Move off the hover guess so the dynamics are nonlinear and chords come near walls.
         let mut rng = ChaCha8Rng::seed_from_u64(9);
         let x: Vec<f64> = x0.iter().map(|v| v + rng.random_range(-0.05..0.05)).collect();
@@ -290,10 +292,10 @@ fn digest(p: &hoverplan::plan::Plan) -> u64 {
 #[test]
 fn seed_one_plans_match_their_committed_digests() {
     let expected: [(&str, u64); 4] = [
-        ("simple", 0xa7ec5d914995c411),
-        ("maze", 0x6d3074637aad8d7a),
-        ("twostorey", 0x15c9905549dc6bd9),
-        ("cave", 0xe0b6f916fc840947),
+        ("simple", 0xe525e94a2d06a2d5),
+        ("maze", 0x4cfd4827865b1c70),
+        ("twostorey", 0xa2d2b5208c55ddb4),
+        ("cave", 0x80aae17819dcff98),
     ];
     let mut got = Vec::new();
     for (name, want) in expected {
@@ -392,14 +394,18 @@ fn a_seed_stuck_in_a_wall_in_paper_mode_plans_in_the_default_mode() {
 /// MAZE seeds 15, 58 and 72 used to stop with a knot across a wall from where its interval
 /// ended: each side's chords kept clear of the wall while the open defect between them tunnelled
 /// through it, and the line search found no way to close it (seed 15: numerical error after 25
-/// iterations, violation 0.418 m). The gap segment from an interval's end to its knot now
-/// carries a collision row too, and the seed plans to a verified flight.
+/// iterations, violation 0.418 m, from both guesses). The fallback attempts with rows on the gap
+/// segments plan it to a verified flight.
 #[test]
 fn a_knot_across_a_wall_from_its_interval_end_is_pulled_back() {
-    let s = Scenario::resolve("maze").unwrap();
+    let mut s = Scenario::resolve("maze").unwrap();
     let p = plan(&s, 15);
     assert_eq!(p.status, PlanStatus::Success, "{:?}", p.message);
     assert!(p.verification.as_ref().unwrap().min_clearance >= s.settings.d_min);
+    assert!(p.solver.attempts.last().unwrap().gap_rows, "{:?}", p.solver.attempts);
+    assert!(p.solver.attempts.iter().filter(|a| !a.gap_rows).all(|a| a.status != PlanStatus::Success));
+    s.settings.solver.gap_fallback = false;
+    assert_ne!(plan(&s, 15).status, PlanStatus::Success, "without the gap rows the seed fails");
 }
 
 /// IPOPT (feature `ipopt`) on the same NLP: it must reach the SQP's optimum where both
