@@ -17,6 +17,13 @@ use super::CollisionMode;
 use crate::env::Vec3;
 use crate::model::{hover_control, rk4_interval, rk4_states, Jac, State, NU, NY};
 
+/// Flown mode: consecutive segments (sub-step chords, then the gap) sharing one row, its value
+/// their largest c. One row per chord has the same feasible set, but neighbouring chords share
+/// their nearest triangle, their gradients are nearly parallel, and an interior-point method's
+/// multipliers blow up (measured: IPOPT's dual infeasibility reached 10^4 on SIMPLE); one row per
+/// interval switches its worst chord often.
+const CHORDS_PER_ROW: usize = 10;
+
 /// Everything a fixed-structure solver asks for at one point.
 #[derive(Debug, Clone, Default)]
 pub struct FixedEvaluation {
@@ -52,7 +59,10 @@ struct IntervalPart {
 impl Transcription<'_> {
     /// Collision rows per interval in the fixed structure.
     fn rows_per_interval(&self) -> usize {
-        1
+        match self.mode {
+            CollisionMode::Paper => 1,
+            CollisionMode::Flown => (self.substeps + usize::from(self.gap_rows)).div_ceil(CHORDS_PER_ROW),
+        }
     }
 
     /// Number of constraints of the fixed structure: 10 N defects and M collision rows.
@@ -147,38 +157,40 @@ impl Transcription<'_> {
                 .chain(self.gap_rows.then(|| (self.substeps, GAP, pos(&states[self.substeps]), pos(&yi))))
                 .collect(),
         };
-        // The interval's worst segment (the only one in paper mode): max over the sub-step
-        // chords keeps the SQP's feasible set with one row per interval. (A row per chord has
-        // the same feasible set, but neighbouring chords share their nearest triangle, so their
-        // gradients are nearly parallel and an interior-point method's multipliers blow up.)
-        // Clearance counts up to the screening distance only (c = d − min(dist, d + screen)):
+        // Each row is the worst of its group of segments (see CHORDS_PER_ROW; the knot chord
+        // alone in paper mode). Clearance counts up to the screening distance only (c = d − min(dist, d + screen)):
         // the feasible set is the same, and no query descends the whole tree for a far segment.
         let reach = d_req + self.screen;
-        let mut worst: Option<(f64, usize, usize, Vec3, Vec3)> = None;
-        for (ka, kb, a, b) in segs {
-            let (value, ga, gb) = match self.env.segment_clearance_within(a, b, reach) {
-                Some(c) => self.segment_piece(i, &c, d_req, a, b),
-                None => (d_req - reach, Vec3::ZERO, Vec3::ZERO),
-            };
-            if worst.as_ref().is_none_or(|w| value > w.0) {
-                worst = Some((value, ka, kb, ga, gb));
-            }
-        }
-        let (value, ka, kb, ga, gb) = worst.expect("at least one segment");
-        let collision_g = vec![value];
-        let collision_jac = if derivs {
-            let mut grad = self.row_gradient(i, jacs.as_deref(), ka, kb, ga, gb);
-            // The gap segment's gradient reaches y_i's position: every flown row carries those
-            // columns (as zeros when another segment is the worst), so the structure is fixed.
-            if self.mode == CollisionMode::Flown && self.gap_rows && kb != GAP {
-                if let Some(col) = self.y_col(i) {
-                    grad.extend((0..3).map(|r| (col + r, 0.0)));
+        let mut collision_g = Vec::new();
+        let mut collision_jac = Vec::new();
+        for (k, group) in segs.chunks(CHORDS_PER_ROW).enumerate() {
+            let mut worst: Option<(f64, usize, usize, Vec3, Vec3)> = None;
+            for &(ka, kb, a, b) in group {
+                let (value, ga, gb) = match self.env.segment_clearance_within(a, b, reach) {
+                    // The gap counts only where it crosses the mesh, as in the SQP's rows.
+                    Some(c) if kb == GAP && c.distance > 0.0 => (d_req - reach, Vec3::ZERO, Vec3::ZERO),
+                    Some(c) => self.segment_piece(i, &c, d_req, a, b),
+                    None => (d_req - reach, Vec3::ZERO, Vec3::ZERO),
+                };
+                if worst.as_ref().is_none_or(|w| value > w.0) {
+                    worst = Some((value, ka, kb, ga, gb));
                 }
             }
-            vec![(0, grad)]
-        } else {
-            Vec::new()
-        };
+            let (value, ka, kb, ga, gb) = worst.expect("non-empty group");
+            collision_g.push(value);
+            if derivs {
+                let mut grad = self.row_gradient(i, jacs.as_deref(), ka, kb, ga, gb);
+                // The gap segment's gradient reaches y_i's position: every flown row carries
+                // those columns (as zeros when another segment is the worst), so the structure
+                // is fixed.
+                if self.mode == CollisionMode::Flown && self.gap_rows && kb != GAP {
+                    if let Some(col) = self.y_col(i) {
+                        grad.extend((0..3).map(|r| (col + r, 0.0)));
+                    }
+                }
+                collision_jac.push((k, grad));
+            }
+        }
         IntervalPart { g, jac, collision_g, collision_jac }
     }
 }

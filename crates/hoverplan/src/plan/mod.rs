@@ -416,7 +416,8 @@ pub(crate) fn solve_path(
                 None => format!("solver stopped: {:?} after {} iterations, max violation {:.2e}", rep.status, rep.iterations, rep.max_violation),
             },
         });
-        if hopeless {
+        // A backend that could not run at all would fail the same way from any guess.
+        if hopeless || rep.failure.is_some() {
             break;
         }
         report = rv;

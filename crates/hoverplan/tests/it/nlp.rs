@@ -455,5 +455,7 @@ mod ipopt {
         assert_ne!(p.status, PlanStatus::Success);
         let m = p.message.unwrap_or_default();
         assert!(m.contains("no_such_option"), "{m}");
+        // Not retried from the other guesses: it would fail the same way.
+        assert_eq!(p.solver.attempts.len(), 1, "{:?}", p.solver.attempts);
     }
 }

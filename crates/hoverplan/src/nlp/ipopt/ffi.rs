@@ -257,6 +257,26 @@ unsafe fn numbers_mut<'a>(ptr: *mut Number, len: Index) -> &'a mut [f64] {
     unsafe { std::slice::from_raw_parts_mut(ptr, len as usize) }
 }
 
+/// Writes a sparsity structure into IPOPT's index arrays.
+///
+/// # Safety
+/// `rows` and `cols` must each point to `nele` writable indices.
+unsafe fn write_structure(
+    rows: *mut Index,
+    cols: *mut Index,
+    nele: Index,
+    entries: impl Iterator<Item = (usize, usize)>,
+) {
+    // SAFETY: guaranteed by the caller.
+    let (r, c) = unsafe {
+        (std::slice::from_raw_parts_mut(rows, nele as usize), std::slice::from_raw_parts_mut(cols, nele as usize))
+    };
+    for ((rk, ck), (row, col)) in r.iter_mut().zip(c.iter_mut()).zip(entries) {
+        *rk = row as Index;
+        *ck = col as Index;
+    }
+}
+
 extern "C" fn eval_f(n: Index, x: *mut Number, _new: Bool, obj: *mut Number, user: *mut c_void) -> Bool {
     with_context(user, |ctx| {
         // SAFETY: IPOPT passes x of length n and one number at obj.
@@ -302,16 +322,7 @@ extern "C" fn eval_jac_g(
     with_context(user, |ctx| {
         if values.is_null() {
             // SAFETY: in structure mode IPOPT passes two writable index arrays of length nele.
-            let (r, c) = unsafe {
-                (
-                    std::slice::from_raw_parts_mut(rows, nele as usize),
-                    std::slice::from_raw_parts_mut(cols, nele as usize),
-                )
-            };
-            for (k, &(row, col)) in ctx.jacobian.iter().enumerate() {
-                r[k] = row as Index;
-                c[k] = col as Index;
-            }
+            unsafe { write_structure(rows, cols, nele, ctx.jacobian.iter().copied()) };
             true
         } else {
             // SAFETY: in value mode x has length n and values length nele.
@@ -337,18 +348,10 @@ extern "C" fn eval_h(
 ) -> Bool {
     with_context(user, |ctx| {
         if values.is_null() {
-            // SAFETY: in structure mode IPOPT passes two writable index arrays of length nele.
-            let (r, c) = unsafe {
-                (
-                    std::slice::from_raw_parts_mut(rows, nele as usize),
-                    std::slice::from_raw_parts_mut(cols, nele as usize),
-                )
-            };
             // IPOPT reads the lower triangle.
-            for (k, &(row, col)) in ctx.hessian.iter().enumerate() {
-                r[k] = row.max(col) as Index;
-                c[k] = row.min(col) as Index;
-            }
+            let lower = ctx.hessian.iter().map(|&(r, c)| (r.max(c), r.min(c)));
+            // SAFETY: in structure mode IPOPT passes two writable index arrays of length nele.
+            unsafe { write_structure(rows, cols, nele, lower) };
             true
         } else {
             // SAFETY: in value mode x has length n, lambda length m, values length nele.
