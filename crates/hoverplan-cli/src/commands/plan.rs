@@ -108,14 +108,19 @@ fn print_summary(s: &Scenario, p: &Plan, load_s: f64, v: super::Verbosity) {
         t.total * 1e3
     );
     let sv = &p.solver;
+    // IPOPT reports no stationarity through its C interface, and its own time is not QPs.
+    let (stationarity, own) = if sv.name == "ipopt" {
+        (String::new(), "ipopt")
+    } else {
+        (format!(", stationarity {:.1e}", sv.stationarity), "qp")
+    };
     println!(
-        "  solver: {} {}, {} iterations, J = {:.6}, max violation {:.1e}, stationarity {:.1e} (qp {:.1} ms, eval {:.1} ms, hessian {:.1} ms)",
+        "  solver: {} {}, {} iterations, J = {:.6}, max violation {:.1e}{stationarity} ({own} {:.1} ms, eval {:.1} ms, hessian {:.1} ms)",
         sv.name,
         sv.status.map(|st| format!("{st:?}").to_lowercase()).unwrap_or_else(|| "not run".into()),
         sv.iterations,
         sv.objective,
         sv.max_violation,
-        sv.stationarity,
         sv.qp_s * 1e3,
         sv.eval_s * 1e3,
         sv.hessian_s * 1e3
