@@ -16,6 +16,11 @@ pub fn closest_on_segment(p: Vec3, a: Vec3, b: Vec3) -> (Vec3, f64) {
     (a + ab * t, t)
 }
 
+/// The distance from `p` to segment `ab`.
+pub fn distance_to_segment(p: Vec3, a: Vec3, b: Vec3) -> f64 {
+    (closest_on_segment(p, a, b).0 - p).length()
+}
+
 /// The closest point to `p` on the triangle `(a, b, c)` (Ericson, Real-Time Collision Detection
 /// §5.1.5, by Voronoi regions).
 pub fn closest_on_triangle(p: Vec3, a: Vec3, b: Vec3, c: Vec3) -> Vec3 {

@@ -70,6 +70,11 @@ pub fn hover_control(p: &VehicleParams) -> Control {
     [0.0, 0.0, p.hover_thrust()]
 }
 
+/// The position (x, y, z) of a state.
+pub fn position(y: &State) -> crate::env::Vec3 {
+    crate::env::Vec3::new(y[0], y[1], y[2])
+}
+
 /// The hover state at `pos` with yaw `psi`: at rest, level, thrust m g.
 pub fn hover_state(p: &VehicleParams, pos: [f64; 3], psi: f64) -> State {
     [pos[0], pos[1], pos[2], 0.0, 0.0, 0.0, 0.0, 0.0, psi, p.hover_thrust()]

@@ -2,20 +2,19 @@
 //! constraint and every Jacobian entry before they start (an interior-point method such as
 //! IPOPT).
 //!
-//! Our SQP screens collision rows and lets their number change between iterations; here every
-//! interval has exactly one collision row, always present: c = d − dist_Lref of its knot chord
-//! (`paper`, exactly the paper's NLP) or the largest such c over its sub-step chords (`flown`:
-//! the SQP's feasible set, as a max of piecewise-smooth functions, the gap segment to the knot
-//! included), with the same required
-//! distance, contact piece and L_ref as [`Transcription::evaluate`], the distance capped at the
-//! screening distance. The constraint vector is
-//! g = [h_1 … h_N, c_1 … c_M] with h = 0 and c ≤ 0; the Jacobian's entries come in the same
-//! order at every x, zeros included.
+//! Our SQP screens collision rows and lets their number change between iterations; here the
+//! collision rows are always present: per interval, c = d − dist_Lref of its knot chord
+//! (`paper`, exactly the paper's NLP), or the largest such c over each group of
+//! [`CHORDS_PER_ROW`] consecutive sub-step chords (`flown`: the SQP's feasible set, as maxima of
+//! piecewise-smooth functions; the gap segment to the knot last, with `gap_rows`), with the same
+//! required distance, contact piece and L_ref as [`Transcription::evaluate`], the distance capped
+//! at the screening distance. The constraint vector is g = [h_1 … h_N, c_1 … c_M] with h = 0 and
+//! c ≤ 0; the Jacobian's entries come in the same order at every x, zeros included.
 
-use super::transcription::{Transcription, GAP, W};
+use super::transcription::{Transcription, GAP};
 use super::CollisionMode;
 use crate::env::Vec3;
-use crate::model::{hover_control, rk4_interval, rk4_states, Jac, State, NU, NY};
+use crate::model::{position, rk4_interval, rk4_states, Jac, State, NU, NY};
 
 /// Flown mode: consecutive segments (sub-step chords, then the gap) sharing one row, its value
 /// their largest c. One row per chord has the same feasible set, but neighbouring chords share
@@ -82,21 +81,9 @@ impl Transcription<'_> {
     /// work (see `nlp::ipopt`) must not let rayon hand it unrelated jobs meanwhile.
     pub fn evaluate_fixed(&self, x: &[f64], derivs: bool) -> FixedEvaluation {
         let n = self.n;
-        let uh = hover_control(self.params);
-        let mut ev = FixedEvaluation { g: vec![0.0; self.fixed_constraint_count()], ..Default::default() };
-        if derivs {
-            ev.cost_grad = vec![0.0; self.dim()];
-        }
-        for i in 1..=n {
-            let u = self.control(x, i);
-            for k in 0..NU {
-                let d = u[k] - uh[k];
-                ev.cost += W[k] * d * d / n as f64;
-                if derivs {
-                    ev.cost_grad[self.u_col(i) + k] = 2.0 * W[k] * d / n as f64;
-                }
-            }
-        }
+        let (cost, cost_grad) = self.cost(x, derivs);
+        let mut ev =
+            FixedEvaluation { cost, cost_grad, g: vec![0.0; self.fixed_constraint_count()], ..Default::default() };
         let d_req = self.required_distance();
         let per_row = self.rows_per_interval();
         let mut collision_jac = Vec::new();
@@ -149,17 +136,17 @@ impl Transcription<'_> {
                 }
             }
         }
-        let pos = |s: &State| Vec3::new(s[0], s[1], s[2]);
         let segs: Vec<(usize, usize, Vec3, Vec3)> = match self.mode {
-            CollisionMode::Paper => vec![(0, 1, pos(&yp), pos(&yi))],
+            CollisionMode::Paper => vec![(0, 1, position(&yp), position(&yi))],
             CollisionMode::Flown => (0..self.substeps)
-                .map(|k| (k, k + 1, pos(&states[k]), pos(&states[k + 1])))
-                .chain(self.gap_rows.then(|| (self.substeps, GAP, pos(&states[self.substeps]), pos(&yi))))
+                .map(|k| (k, k + 1, position(&states[k]), position(&states[k + 1])))
+                .chain(self.gap_rows.then(|| (self.substeps, GAP, position(&states[self.substeps]), position(&yi))))
                 .collect(),
         };
         // Each row is the worst of its group of segments (see CHORDS_PER_ROW; the knot chord
-        // alone in paper mode). Clearance counts up to the screening distance only (c = d − min(dist, d + screen)):
-        // the feasible set is the same, and no query descends the whole tree for a far segment.
+        // alone in paper mode). Clearance counts up to the screening distance only
+        // (c = d − min(dist, d + screen)): the feasible set is the same, and no query descends
+        // the whole tree for a far segment.
         let reach = d_req + self.screen;
         let mut collision_g = Vec::new();
         let mut collision_jac = Vec::new();

@@ -170,13 +170,16 @@ pub(crate) fn lagrangian_hessian(
     lambda: &[f64],
 ) -> Vec<(usize, usize, f64)> {
     let blocks = dynamics_blocks(tr, x, lambda, false, false);
-    let cost: std::collections::HashMap<(usize, usize), f64> =
-        tr.cost_hessian().into_iter().map(|(r, c, v)| ((r, c), sigma * v)).collect();
+    // ∇²J is diagonal, on the u columns (`cost_hessian`).
+    let mut cost = vec![0.0; tr.dim()];
+    for (r, _, v) in tr.cost_hessian() {
+        cost[r] += sigma * v;
+    }
     (1..=tr.n)
         .flat_map(|i| {
             let b = &blocks[i - 1];
             block_entries(tr, i)
-                .map(|(p, q, cp, cq)| (cp, cq, b[p][q] + cost.get(&(cp, cq)).copied().unwrap_or(0.0)))
+                .map(|(p, q, cp, cq)| (cp, cq, b[p][q] + if cp == cq { cost[cp] } else { 0.0 }))
                 .collect::<Vec<_>>()
         })
         .collect()

@@ -7,8 +7,9 @@
 //! between RK4 sub-step states with d enlarged by the flown curve's deviation bound (`flown`).
 
 use super::{CollisionMode, Contact};
+use crate::env::geometry::distance_to_segment;
 use crate::env::{dist_beta, Environment, SegmentClearance, Vec3};
-use crate::model::{hover_control, rk4_interval, rk4_states, Control, Jac, State, VehicleParams, NU, NY};
+use crate::model::{hover_control, position, rk4_interval, rk4_states, Control, Jac, State, VehicleParams, NU, NY};
 use rayon::prelude::*;
 
 /// In flown mode a chord's triangles up to this much farther than its nearest one are
@@ -66,7 +67,7 @@ pub fn guide_spans(guide: &[Vec3], knots: &[Vec3]) -> Vec<(usize, usize)> {
     let mut from = 0;
     for &p in knots {
         let k = (from..segs)
-            .map(|k| (k, (crate::env::geometry::closest_on_segment(p, guide[k], guide[k + 1]).0 - p).length()))
+            .map(|k| (k, distance_to_segment(p, guide[k], guide[k + 1])))
             .min_by(|x, y| x.1.total_cmp(&y.1).then(x.0.cmp(&y.0)))
             .map_or(from, |(k, _)| k);
         at.push(k);
@@ -287,7 +288,7 @@ impl Transcription<'_> {
             .windows(2)
             .enumerate()
             .filter(|(k, _)| (lo..=hi).contains(k))
-            .map(|(_, w)| ((crate::env::geometry::closest_on_segment(p, w[0], w[1]).0 - p).length(), (w[0], w[1])))
+            .map(|(_, w)| (distance_to_segment(p, w[0], w[1]), (w[0], w[1])))
             .min_by(|x, y| x.0.total_cmp(&y.0))
             .map(|(_, seg)| seg)
     }
@@ -366,12 +367,14 @@ impl Transcription<'_> {
             }
             CollisionMode::Flown => {
                 let jacs = jacs.expect("flown rows need the interval's sensitivities");
-                // The gap segment's far end is the knot y_i itself, not a sub-step state.
-                let (ja, jb, gb_knot) =
-                    if kb == GAP { (&jacs[ka], &jacs[ka], gb) } else { (&jacs[ka], &jacs[kb], Vec3::ZERO) };
-                let gb_chain = if kb == GAP { Vec3::ZERO } else { gb };
+                // The gap segment's far end is the knot y_i itself, not a sub-step state: only its
+                // near end chains through the sensitivities.
+                let ja = &jacs[ka];
+                let jb = (kb != GAP).then(|| &jacs[kb]);
                 let chain = |cols: usize, f: &dyn Fn(&Jac, usize, usize) -> f64| -> Vec<f64> {
-                    (0..cols).map(|c| (0..3).map(|r| ga[r] * f(ja, r, c) + gb_chain[r] * f(jb, r, c)).sum()).collect()
+                    (0..cols)
+                        .map(|c| (0..3).map(|r| ga[r] * f(ja, r, c) + jb.map_or(0.0, |jb| gb[r] * f(jb, r, c))).sum())
+                        .collect()
                 };
                 if let Some(col) = self.y_col(i - 1) {
                     let dy = chain(NY, &|j, r, c| j.dy[r][c]);
@@ -379,14 +382,33 @@ impl Transcription<'_> {
                 }
                 let du = chain(NU, &|j, r, c| j.du[r][c]);
                 grad.extend(du.into_iter().enumerate().map(|(c, v)| (self.u_col(i) + c, v)));
-                if kb == GAP {
+                if jb.is_none() {
                     if let Some(col) = self.y_col(i) {
-                        grad.extend((0..3).map(|r| (col + r, gb_knot[r])));
+                        grad.extend((0..3).map(|r| (col + r, gb[r])));
                     }
                 }
             }
         }
         grad
+    }
+
+    /// J(x), and with `derivs` ∇J(x) (else an empty gradient).
+    pub(super) fn cost(&self, x: &[f64], derivs: bool) -> (f64, Vec<f64>) {
+        let uh = hover_control(self.params);
+        let n = self.n as f64;
+        let mut cost = 0.0;
+        let mut grad = if derivs { vec![0.0; self.dim()] } else { Vec::new() };
+        for i in 1..=self.n {
+            let u = self.control(x, i);
+            for k in 0..NU {
+                let d = u[k] - uh[k];
+                cost += W[k] * d * d / n;
+                if derivs {
+                    grad[self.u_col(i) + k] = 2.0 * W[k] * d / n;
+                }
+            }
+        }
+        (cost, grad)
     }
 
     /// The diagonal of ∇²J (upper triangle triplets).
@@ -400,22 +422,10 @@ impl Transcription<'_> {
     /// Intervals are processed in parallel and gathered in order: the result does not depend on
     /// the thread count.
     pub fn evaluate(&self, x: &[f64], derivs: bool) -> Evaluation {
-        let uh = hover_control(self.params);
         let n = self.n;
-        let mut ev = Evaluation { defects: vec![0.0; 10 * n], min_slack: f64::INFINITY, ..Default::default() };
-        if derivs {
-            ev.cost_grad = vec![0.0; self.dim()];
-        }
-        for i in 1..=n {
-            let u = self.control(x, i);
-            for k in 0..3 {
-                let d = u[k] - uh[k];
-                ev.cost += W[k] * d * d / n as f64;
-                if derivs {
-                    ev.cost_grad[self.u_col(i) + k] = 2.0 * W[k] * d / n as f64;
-                }
-            }
-        }
+        let (cost, cost_grad) = self.cost(x, derivs);
+        let mut ev =
+            Evaluation { cost, cost_grad, defects: vec![0.0; 10 * n], min_slack: f64::INFINITY, ..Default::default() };
         let d_req = self.required_distance();
         let reach = if derivs { d_req + self.screen } else { d_req };
         struct Interval {
@@ -437,7 +447,6 @@ impl Transcription<'_> {
             };
             let mut rows = Vec::new();
             let mut slack = f64::INFINITY;
-            let pos = |s: &State| Vec3::new(s[0], s[1], s[2]);
             if self.deadline.is_some_and(|d| std::time::Instant::now() >= d) {
                 let end = *states.last().expect("non-empty");
                 let jac = jacs.map(|j| *j.last().expect("non-empty"));
@@ -462,9 +471,9 @@ impl Transcription<'_> {
             let mut cands: Vec<(u64, usize, usize, f64, Vec3, Vec3)> = Vec::new();
             for (ka, kb) in segs {
                 let (a, b) = match self.mode {
-                    CollisionMode::Paper => (pos(&yp), pos(&yi)),
-                    CollisionMode::Flown if kb == GAP => (pos(&states[ka]), pos(&yi)),
-                    CollisionMode::Flown => (pos(&states[ka]), pos(&states[kb])),
+                    CollisionMode::Paper => (position(&yp), position(&yi)),
+                    CollisionMode::Flown if kb == GAP => (position(&states[ka]), position(&yi)),
+                    CollisionMode::Flown => (position(&states[ka]), position(&states[kb])),
                 };
                 match self.mode {
                     CollisionMode::Paper => {

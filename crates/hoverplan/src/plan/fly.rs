@@ -6,7 +6,7 @@
 
 use super::{arc_length_guess, transcription_of};
 use crate::env::Vec3;
-use crate::model::{hover_control, hover_state, rk4_states, Control, State};
+use crate::model::{hover_control, hover_state, position, rk4_states, Control, State};
 use crate::nlp::{solve_configured, SolverStatus};
 use crate::roadmap::{find_path, path_length, point_at_arc_length};
 use crate::scenario::Scenario;
@@ -78,10 +78,6 @@ pub struct Flight {
     pub roadmap_s: f64,
 }
 
-fn pos(s: &State) -> Vec3 {
-    Vec3::new(s[0], s[1], s[2])
-}
-
 /// Arc length of the point of `path` nearest `p`.
 fn project(path: &[Vec3], p: Vec3) -> f64 {
     let (mut best, mut at, mut run) = (f64::INFINITY, 0.0, 0.0);
@@ -148,12 +144,14 @@ pub fn fly(scenario: &Scenario, seed: u64, opt: &FlyOptions) -> Flight {
     for _ in 0..opt.max_replans {
         let y = *flight.states.last().expect("non-empty");
         let t_now = flight.controls.len() as f64 * h;
-        if (pos(&y) - goal).length() <= END_POS_TOL && (y[3] * y[3] + y[4] * y[4] + y[5] * y[5]).sqrt() <= END_VEL_TOL {
+        if (position(&y) - goal).length() <= END_POS_TOL
+            && (y[3] * y[3] + y[4] * y[4] + y[5] * y[5]).sqrt() <= END_VEL_TOL
+        {
             flight.reached = true;
             return flight;
         }
         // Sub-goal: lookahead along the refined path from where the vehicle is.
-        let s_now = project(&refined, pos(&y));
+        let s_now = project(&refined, position(&y));
         let s_goal = (s_now + opt.lookahead_speed * n as f64 * h).min(total);
         let sub = if s_goal >= total { goal } else { point_at_arc_length(&refined, s_goal).0 };
         let yf = hover_state(p, sub.to_array(), 0.0);

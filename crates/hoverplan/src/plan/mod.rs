@@ -15,7 +15,7 @@ pub use min_time::{min_time, min_time_weighted, Probe};
 
 use crate::env::Environment;
 use crate::env::Vec3;
-use crate::model::{hover_state, Control, State};
+use crate::model::{hover_state, position, Control, State};
 use crate::nlp::{self, InitialGuess, SolverStatus, Transcription};
 use crate::roadmap::{find_path_until, EdgeStatus, Roadmap, RoadmapError};
 use crate::scenario::{Scenario, ScenarioSettings};
@@ -211,7 +211,7 @@ pub(crate) fn transcription_of<'a>(
     if let Some(last) = states.last_mut() {
         *last = yf;
     }
-    let knots: Vec<Vec3> = states.iter().map(|s| Vec3::new(s[0], s[1], s[2])).collect();
+    let knots: Vec<Vec3> = states.iter().map(position).collect();
     let refs: Vec<(Vec3, Vec3)> = knots.windows(2).map(|w| (w[0], w[1])).collect();
     let tr = Transcription {
         params: &set.vehicle,
@@ -428,9 +428,7 @@ pub(crate) fn solve_path(
     plan.min_clearance_knot_chords = plan
         .states
         .windows(2)
-        .map(|w| {
-            env.segment_clearance(Vec3::new(w[0][0], w[0][1], w[0][2]), Vec3::new(w[1][0], w[1][1], w[1][2])).distance
-        })
+        .map(|w| env.segment_clearance(position(&w[0]), position(&w[1])).distance)
         .fold(f64::INFINITY, f64::min);
     plan.verification = report;
     if plan.status == PlanStatus::Timeout {

@@ -8,7 +8,7 @@ mod plan_file;
 pub use plan_file::{PlanFile, PlanFileError, PlanRoadmap, PlanScenario};
 
 use crate::env::{Environment, Vec3};
-use crate::model::{rk4_step, Control, State, VehicleParams};
+use crate::model::{position, rk4_step, Control, State, VehicleParams};
 use serde::Serialize;
 
 /// Integration step of the verifier, s.
@@ -59,10 +59,6 @@ pub fn dense_rollout(p: &VehicleParams, y0: &State, controls: &[Control], h: f64
     out
 }
 
-fn pos(s: &State) -> Vec3 {
-    Vec3::new(s[0], s[1], s[2])
-}
-
 /// Segments per chunk of the verifier's screen.
 const CHUNK: usize = 64;
 
@@ -87,7 +83,7 @@ pub fn polyline_clearance(env: &Environment, pts: &[Vec3]) -> (f64, usize) {
     for &(_, a, b) in &chunks {
         let dev = pts[a + 1..b]
             .iter()
-            .map(|p| (crate::env::geometry::closest_on_segment(*p, pts[a], pts[b]).0 - *p).length())
+            .map(|p| crate::env::geometry::distance_to_segment(*p, pts[a], pts[b]))
             .fold(0.0f64, f64::max);
         match env.segment_clearance_within(pts[a], pts[b], best.0 + dev) {
             Some(c) if c.distance - dev < best.0 => {}
@@ -116,7 +112,7 @@ pub fn verify(
 ) -> (VerifyReport, Vec<State>) {
     let states = dense_rollout(p, y0, controls, h);
     let steps = (states.len() - 1) / controls.len().max(1);
-    let pts: Vec<Vec3> = states.iter().map(pos).collect();
+    let pts: Vec<Vec3> = states.iter().map(position).collect();
     let (min_clearance, k) = polyline_clearance(env, &pts);
     let dt = h / steps.max(1) as f64;
     let (slo, shi) = p.state_bounds();
@@ -143,7 +139,7 @@ pub fn verify(
         }
     }
     let end = states.last().expect("non-empty");
-    let end_position_error = (pos(end) - Vec3::from(goal)).length();
+    let end_position_error = (position(end) - Vec3::from(goal)).length();
     let end_speed = (end[3] * end[3] + end[4] * end[4] + end[5] * end[5]).sqrt();
     let safe = min_clearance >= d_min
         && worst.0 <= 1e-9

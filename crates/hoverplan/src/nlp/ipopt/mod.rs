@@ -1,9 +1,9 @@
 //! IPOPT, the paper's NLP solver, as a reference backend (cargo feature `ipopt`).
 //!
 //! It solves the fixed-structure form of our transcription ([`super::fixed`]): the same
-//! variables, bounds, cost, defects and collision constraints as the SQP, with one collision row
-//! per constrained segment (N knot chords in `paper` mode, as in the paper; every sub-step
-//! chord in `flown` mode). The Hessian (setting `ipopt_hessian`) is the Lagrangian's with the
+//! variables, bounds, cost, defects and collision constraints as the SQP, with collision rows
+//! that are always present (the N knot chords in `paper` mode, as in the paper; in `flown` mode
+//! the worst of each group of sub-step chords). The Hessian (setting `ipopt_hessian`) is the Lagrangian's with the
 //! dynamics' curvature, the SQP's blocks before they are made convex (IPOPT corrects the inertia
 //! itself), and no collision curvature (the rows are only piecewise smooth); or IPOPT's own
 //! limited-memory BFGS approximation. Tolerances map from [`SolverSettings`]: `tol_stationarity` → `tol`, the smaller of
@@ -100,7 +100,7 @@ impl Problem for Nlp<'_, '_> {
 
 /// Solves the NLP with IPOPT from `x0` (within `deadline`, if any), reported like the SQP's
 /// solve: `qp_s` is the time IPOPT spent outside our callbacks (its linear algebra and line
-/// search), `hessian_s` is 0 (limited memory), `history` is empty.
+/// search), `hessian_s` the time in our Hessian (0 with `limited-memory`), `history` is empty.
 pub fn solve_until(
     tr: &Transcription,
     x0: &[f64],
@@ -110,16 +110,20 @@ pub fn solve_until(
     let t0 = Instant::now();
     let (x_lo, x_hi) = tr.bounds();
     let (g_lo, g_hi) = tr.fixed_constraint_bounds();
-    let jacobian: Vec<(usize, usize)> = tr.evaluate_fixed(x0, true).jac.iter().map(|t| (t.0, t.1)).collect();
-    let hessian: Vec<(usize, usize)> =
-        lagrangian_hessian(tr, x0, 1.0, &vec![0.0; 10 * tr.n]).iter().map(|e| (e.0, e.1)).collect();
+    // The structure is the same at every x; the evaluation it is read from is IPOPT's first.
+    let t = Instant::now();
+    let first = tr.evaluate_fixed(x0, true);
+    let first_s = t.elapsed().as_secs_f64();
+    let jacobian: Vec<(usize, usize)> = first.jac.iter().map(|t| (t.0, t.1)).collect();
+    let hessian: Option<Vec<(usize, usize)>> = (set.ipopt_hessian == IpoptHessian::Dynamics)
+        .then(|| lagrangian_hessian(tr, x0, 1.0, &vec![0.0; 10 * tr.n]).iter().map(|e| (e.0, e.1)).collect());
     let def = Definition {
         x_lo: &x_lo,
         x_hi: &x_hi,
         g_lo: &g_lo,
         g_hi: &g_hi,
         jacobian: &jacobian,
-        hessian: (set.ipopt_hessian == IpoptHessian::Dynamics).then_some(hessian.as_slice()),
+        hessian: hessian.as_deref(),
     };
     let options = [
         ("sb", OptionValue::Str("yes")),
@@ -144,7 +148,15 @@ pub fn solve_until(
             },
         ));
     }
-    let mut nlp = Nlp { tr, last: None, eval_s: 0.0, hessian_s: 0.0, iterations: 0, deadline, timed_out: false };
+    let mut nlp = Nlp {
+        tr,
+        last: Some((x0.to_vec(), true, first)),
+        eval_s: first_s,
+        hessian_s: 0.0,
+        iterations: 0,
+        deadline,
+        timed_out: false,
+    };
     let mut x = x0.to_vec();
     let (code, _) = ffi::solve(&def, &options, &mut nlp, &mut x)?;
     let ev = tr.evaluate_fixed(&x, false);
