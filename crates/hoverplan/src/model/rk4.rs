@@ -170,6 +170,131 @@ pub fn rk4_adjoint(
     (w, du)
 }
 
+/// The variables the interval map is curved in: (θ0, φ0, T0, u_θ, u_φ, u_T). The other entries
+/// of ∇²_z(λᵀΦ) are exactly zero (see [`rk4_curvature`]).
+pub const CURVED: [usize; 6] = [6, 7, 9, NY, NY + 1, NY + 2];
+
+/// A lag state x' = (u − x)/τ at one RK4 stage, as the exact linear function of the interval's
+/// x0 and u it is: (coefficient of x0, coefficient of u).
+type Lag = [f64; 2];
+
+/// The four stage values of a lag state over one RK4 sub-step of relative length c = dt/τ that
+/// starts at `x`, and the sub-step's end value.
+fn lag_stages(x: Lag, c: f64) -> ([Lag; 4], Lag) {
+    // k = (u − Y)/τ, so dt·k = c (u − Y); u itself is (0, 1).
+    let slope = |y: Lag| [-c * y[0], c * (1.0 - y[1])];
+    let add = |a: Lag, f: f64, b: Lag| [a[0] + f * b[0], a[1] + f * b[1]];
+    let (y1, k1) = (x, slope(x));
+    let y2 = add(x, 0.5, k1);
+    let k2 = slope(y2);
+    let y3 = add(x, 0.5, k2);
+    let k3 = slope(y3);
+    let y4 = add(x, 1.0, k3);
+    let k4 = slope(y4);
+    let end = [
+        x[0] + (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0]) / 6.0,
+        x[1] + (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1]) / 6.0,
+    ];
+    ([y1, y2, y3, y4], end)
+}
+
+/// The exact curvature ∇²_z(λᵀ Φ(y0, u)) of one interval's map, z = (y0, u), as its 6 × 6 block
+/// over [`CURVED`]; every other entry is zero.
+///
+/// Why it is so small: eq. 1 is linear except for the thrust direction in the accelerations,
+/// a function of (θ, φ, T) only, and θ, φ, T are decoupled linear lags, so every RK4 stage value
+/// of theirs is a fixed linear function of (θ0, u_θ), (φ0, u_φ), (T0, u_T). The second-order
+/// adjoint of the RK4 map is then Σ over stages of the stage slope's adjoint weight times the
+/// accelerations' 3 × 3 second derivative, pulled back through those linear functions: one
+/// forward and one reverse sweep, the cost of [`rk4_adjoint`], with no differencing.
+pub fn rk4_curvature(
+    p: &VehicleParams,
+    y0: &State,
+    u: &Control,
+    h: f64,
+    substeps: usize,
+    lambda: &State,
+) -> [[f64; 6]; 6] {
+    let k = substeps.max(1);
+    let dt = h / k as f64;
+    let (c_att, c_thr) = (dt / p.tau_att, dt / p.tau_thr);
+    let mut lins: Vec<([Tangent; 4], [Lag; 4], [Lag; 4])> = Vec::with_capacity(k);
+    let mut y = *y0;
+    let (mut att, mut thr): (Lag, Lag) = ([1.0, 0.0], [1.0, 0.0]);
+    for _ in 0..k {
+        let st = Stages::of(p, &y, u, dt);
+        let (sa, ea) = lag_stages(att, c_att);
+        let (sth, et) = lag_stages(thr, c_thr);
+        lins.push((st.tangents(p), sa, sth));
+        (att, thr) = (ea, et);
+        y = st.next(dt);
+    }
+    let mut hess = [[0.0; 6]; 6];
+    let mut w = *lambda;
+    let mut du = [0.0; NU];
+    for (lin, sa, sth) in lins.iter().rev() {
+        let curve = |s: usize, bar_k: &State, hess: &mut [[f64; 6]; 6]| {
+            let Tangent { st, ct, sp, cp, t, inv_m, .. } = lin[s];
+            let (w3, w4, w5) = (bar_k[3] * inv_m, bar_k[4] * inv_m, bar_k[5] * inv_m);
+            // Second derivatives of (T sθ, T sφ, T cφ cθ) weighted by the slope's adjoint, over
+            // (θ, φ, T).
+            let tt = -t * st * w3 - t * cp * ct * w5;
+            let pp = -t * sp * w4 - t * cp * ct * w5;
+            let tp = t * sp * st * w5;
+            let tq = ct * w3 - cp * st * w5;
+            let pq = cp * w4 - sp * ct * w5;
+            let wm = [[tt, tp, tq], [tp, pp, pq], [tq, pq, 0.0]];
+            // (θ, φ, T) at this stage in terms of CURVED: θ = a θ0 + b u_θ, and so on.
+            let coef =
+                [[(0, sa[s][0]), (3, sa[s][1])], [(1, sa[s][0]), (4, sa[s][1])], [(2, sth[s][0]), (5, sth[s][1])]];
+            for (a, ca) in coef.iter().enumerate() {
+                for (b, cb) in coef.iter().enumerate() {
+                    let v = wm[a][b];
+                    if v != 0.0 {
+                        for &(i, x) in ca {
+                            for &(j, z) in cb {
+                                hess[i][j] += v * x * z;
+                            }
+                        }
+                    }
+                }
+            }
+        };
+        // The reverse sweep of `rk4_adjoint`, with each slope's adjoint also weighting its
+        // stage's curvature once it is complete.
+        let mut bar_y = w;
+        let mut bar_k1: State = std::array::from_fn(|i| dt / 6.0 * w[i]);
+        let mut bar_k2: State = std::array::from_fn(|i| dt / 3.0 * w[i]);
+        let mut bar_k3: State = std::array::from_fn(|i| dt / 3.0 * w[i]);
+        let bar_k4: State = std::array::from_fn(|i| dt / 6.0 * w[i]);
+        curve(3, &bar_k4, &mut hess);
+        let mut bar_y4 = [0.0; NY];
+        lin[3].apply_transpose(&bar_k4, &mut bar_y4, &mut du);
+        for i in 0..NY {
+            bar_y[i] += bar_y4[i];
+            bar_k3[i] += dt * bar_y4[i];
+        }
+        curve(2, &bar_k3, &mut hess);
+        let mut bar_y3 = [0.0; NY];
+        lin[2].apply_transpose(&bar_k3, &mut bar_y3, &mut du);
+        for i in 0..NY {
+            bar_y[i] += bar_y3[i];
+            bar_k2[i] += 0.5 * dt * bar_y3[i];
+        }
+        curve(1, &bar_k2, &mut hess);
+        let mut bar_y2 = [0.0; NY];
+        lin[1].apply_transpose(&bar_k2, &mut bar_y2, &mut du);
+        for i in 0..NY {
+            bar_y[i] += bar_y2[i];
+            bar_k1[i] += 0.5 * dt * bar_y2[i];
+        }
+        curve(0, &bar_k1, &mut hess);
+        lin[0].apply_transpose(&bar_k1, &mut bar_y, &mut du);
+        w = bar_y;
+    }
+    hess
+}
+
 #[inline]
 fn axpy(y: &State, a: f64, k: &State) -> State {
     std::array::from_fn(|i| y[i] + a * k[i])
@@ -310,6 +435,42 @@ mod tests {
 
     fn close(exact: f64, fd: f64) -> bool {
         (exact - fd).abs() <= 1e-6 * exact.abs().max(1.0)
+    }
+
+    #[test]
+    fn the_exact_curvature_matches_differences_of_the_adjoint_gradient() {
+        let p = VehicleParams::default();
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        for _ in 0..10 {
+            let y = random_state(&mut rng, &p);
+            let u = random_control(&mut rng, &p);
+            let lambda: State = std::array::from_fn(|_| rng.random_range(-1.0..1.0));
+            let (h, k) = (1.3, 7);
+            let hess = rk4_curvature(&p, &y, &u, h, k, &lambda);
+            let grad = |z: &[f64; NY + NU]| {
+                let yy: State = std::array::from_fn(|i| z[i]);
+                let uu: Control = std::array::from_fn(|i| z[NY + i]);
+                let (gy, gu) = rk4_adjoint(&p, &yy, &uu, h, k, &lambda);
+                let g: [f64; NY + NU] = std::array::from_fn(|i| if i < NY { gy[i] } else { gu[i - NY] });
+                g
+            };
+            let z: [f64; NY + NU] = std::array::from_fn(|i| if i < NY { y[i] } else { u[i - NY] });
+            for c in 0..NY + NU {
+                let eps = 1e-5 * (1.0 + z[c].abs());
+                let (mut zp, mut zm) = (z, z);
+                zp[c] += eps;
+                zm[c] -= eps;
+                let (gp, gm) = (grad(&zp), grad(&zm));
+                for r in 0..NY + NU {
+                    let fd = (gp[r] - gm[r]) / (2.0 * eps);
+                    let ex = match (CURVED.iter().position(|&v| v == r), CURVED.iter().position(|&v| v == c)) {
+                        (Some(a), Some(b)) => hess[a][b],
+                        _ => 0.0,
+                    };
+                    assert!((ex - fd).abs() <= 1e-6 * fd.abs().max(1.0), "H[{r}][{c}] = {ex}, differences give {fd}");
+                }
+            }
+        }
     }
 
     #[test]

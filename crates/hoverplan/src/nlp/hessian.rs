@@ -2,14 +2,14 @@
 //! shooting interval on z_i = (y_{i−1}, u_i), made positive semidefinite.
 //!
 //! The Lagrangian separates over the intervals: L = J + Σ λ_iᵀ (Φ(y_{i−1}, u_i) − y_i) + …, so
-//! its Hessian is the sum of the blocks ∇²_z(λ_iᵀ Φ). Each block is the forward difference of
-//! the exact gradient Φ_zᵀ λ_i (the sensitivities are exact, so only the second derivative is
-//! differenced; each gradient is one adjoint sweep), symmetrized, and projected onto the positive semidefinite cone by a Jacobi
+//! its Hessian is the sum of the blocks ∇²_z(λ_iᵀ Φ). Each block is exact, from the RK4 map's
+//! second-order adjoint ([`rk4_curvature`]: nonzero only over θ, φ, T and their commands, one
+//! forward and one reverse sweep), and projected onto the positive semidefinite cone by a Jacobi
 //! eigendecomposition so every QP stays convex. The collision constraints' curvature is left
 //! out: they are only piecewise smooth.
 
 use super::transcription::Transcription;
-use crate::model::{rk4_adjoint, NU, NY};
+use crate::model::{rk4_curvature, CURVED, NU, NY};
 
 const NZ: usize = NY + NU;
 type Block = [[f64; NZ]; NZ];
@@ -19,15 +19,6 @@ fn cols(tr: &Transcription, i: usize) -> [Option<usize>; NZ] {
     let y = tr.y_col(i - 1);
     let u = tr.u_col(i);
     std::array::from_fn(|k| if k < NY { y.map(|c| c + k) } else { Some(u + k - NY) })
-}
-
-/// ∇_z (λᵀ Φ) at z = (y, u), by the adjoint sweep.
-fn grad(tr: &Transcription, z: &[f64; NZ], lambda: &[f64]) -> [f64; NZ] {
-    let y: [f64; NY] = std::array::from_fn(|k| z[k]);
-    let u: [f64; NU] = std::array::from_fn(|k| z[NY + k]);
-    let l: [f64; NY] = std::array::from_fn(|k| lambda[k]);
-    let (gy, gu) = rk4_adjoint(tr.params, &y, &u, tr.h, tr.substeps, &l);
-    std::array::from_fn(|c| if c < NY { gy[c] } else { gu[c - NY] })
 }
 
 /// The PSD part of a symmetric matrix (negative eigenvalues set to zero), by cyclic Jacobi.
@@ -99,23 +90,12 @@ fn dynamics_blocks(tr: &Transcription, x: &[f64], lambda: &[f64], psd: bool, par
             return [[0.0; NZ]; NZ];
         }
         let (y, u) = (tr.state(x, i - 1), tr.control(x, i));
-        let z: [f64; NZ] = std::array::from_fn(|k| if k < NY { y[k] } else { u[k - NY] });
+        let l: [f64; NY] = std::array::from_fn(|k| l[k]);
+        let curved = rk4_curvature(tr.params, &y, &u, tr.h, tr.substeps, &l);
         let mut h = [[0.0; NZ]; NZ];
-        let g0 = grad(tr, &z, l);
-        for k in 0..NZ {
-            let eps = 1e-6 * (1.0 + z[k].abs());
-            let mut zp = z;
-            zp[k] += eps;
-            let gp = grad(tr, &zp, l);
-            for r in 0..NZ {
-                h[r][k] = (gp[r] - g0[r]) / eps;
-            }
-        }
-        for p in 0..NZ {
-            for q in p + 1..NZ {
-                let s = 0.5 * (h[p][q] + h[q][p]);
-                h[p][q] = s;
-                h[q][p] = s;
+        for (a, &p) in CURVED.iter().enumerate() {
+            for (b, &q) in CURVED.iter().enumerate() {
+                h[p][q] = 0.5 * (curved[a][b] + curved[b][a]);
             }
         }
         if psd {

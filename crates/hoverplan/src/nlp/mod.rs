@@ -7,6 +7,7 @@ mod hessian;
 pub mod ipopt;
 pub mod qp;
 mod settings;
+mod soc;
 pub mod sqp;
 pub mod transcription;
 

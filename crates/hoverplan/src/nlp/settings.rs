@@ -142,6 +142,13 @@ pub struct SolverSettings {
     pub regularization: f64,
     /// Initial ℓ1 penalty of the merit function and of the elastic slacks.
     pub penalty: f64,
+    /// When a full step falls short of the model's predicted merit decrease (ratio ≤ ¾), try it
+    /// once more with the second-order correction of the defects and collision rows it leaves
+    /// violated (`nlp::soc`), against the Maratos effect that otherwise keeps the trust region
+    /// small near the solution. Off by default: over seeds 1..10 it cuts CAVE's iterations from
+    /// 55 to 24 and TWOSTOREY's from 19 to 14, but the larger trust region screens more
+    /// collision rows into each QP, and every scenario's median plan time grew.
+    pub second_order_correction: bool,
 }
 
 impl Default for SolverSettings {
@@ -166,6 +173,7 @@ impl Default for SolverSettings {
             screen_margin: 1.0,
             regularization: 1e-6,
             penalty: 100.0,
+            second_order_correction: false,
         }
     }
 }

@@ -7,6 +7,7 @@
 
 use super::hessian::{dynamics_curvature, quad_form};
 use super::qp::{Qp, QpSolver};
+use super::soc;
 use super::transcription::{Evaluation, Transcription};
 use super::SolverSettings;
 use serde::Serialize;
@@ -80,6 +81,8 @@ pub struct IterationLog {
     pub collision_rows: usize,
     /// Interior-point iterations of the QP.
     pub qp_iterations: u32,
+    /// The accepted step carried the second-order correction.
+    pub corrected: bool,
 }
 
 /// Time and trace gathered while solving.
@@ -279,20 +282,34 @@ pub fn solve_until(
         let mut alpha = 1.0;
         let mut accepted = None;
         let mut ratio = f64::NEG_INFINITY;
+        let mut soc_used = false;
         while alpha >= 1e-4 && !late() {
             let xt: Vec<f64> = x.iter().zip(d).map(|(a, b)| a + alpha * b).collect();
             let trial = pr.evaluate(tr, &xt, false);
             if trial.incomplete {
                 break;
             }
-            let phi = trial.cost + rho_m * trial.l1_violation;
+            let mut phi = trial.cost + rho_m * trial.l1_violation;
+            let mut xt = xt;
             if alpha == 1.0 && pred > 0.0 {
                 ratio = (phi0 - phi) / pred;
+                // The full step did not earn the trust region's growth: try it with the
+                // second-order correction of its defects and keep whichever is better.
+                if set.second_order_correction && ratio <= 0.75 && !late() {
+                    if let Some((xs, phis)) = corrected(tr, &mut pr, &ev, &trial, &xt, (&lo, &hi), &scales, rho_m)
+                        .filter(|(_, phis)| *phis < phi)
+                    {
+                        soc_used = true;
+                        (xt, phi) = (xs, phis);
+                        ratio = (phi0 - phi) / pred;
+                    }
+                }
             }
             if phi <= phi0 - 1e-4 * alpha * pred {
                 accepted = Some(xt);
                 break;
             }
+            soc_used = false;
             alpha *= 0.5;
         }
         tracing::debug!(
@@ -313,6 +330,7 @@ pub fn solve_until(
             radius,
             collision_rows: mc,
             qp_iterations: sol.iterations,
+            corrected: accepted.is_some() && soc_used,
         });
         let Some(xn) = accepted else {
             if late() {
@@ -348,6 +366,29 @@ pub fn solve_until(
     let status =
         if acceptable(&ev, pr.stationarity, set) { SolverStatus::Acceptable } else { SolverStatus::MaxIterations };
     pr.finish(status, x, set.max_iterations, &ev)
+}
+
+/// The second-order corrected trial x + d + p (clamped into the bounds) and its merit, for the
+/// full step's trial point `xt` and its evaluation `trial`; `None` when no correction exists or
+/// its evaluation ran out of time.
+#[allow(clippy::too_many_arguments)]
+fn corrected(
+    tr: &Transcription,
+    pr: &mut Progress,
+    ev: &Evaluation,
+    trial: &Evaluation,
+    xt: &[f64],
+    bounds: (&[f64], &[f64]),
+    scales: &[f64],
+    rho_m: f64,
+) -> Option<(Vec<f64>, f64)> {
+    let (rows, values) = soc::violated_rows(ev, trial);
+    let p = soc::correction(&rows, &values, scales, xt.len())?;
+    let (lo, hi) = bounds;
+    let xs: Vec<f64> = (0..xt.len()).map(|c| (xt[c] + p[c]).clamp(lo[c], hi[c])).collect();
+    let e = pr.evaluate(tr, &xs, false);
+    let merit = e.cost + rho_m * e.l1_violation;
+    (!e.incomplete).then_some((xs, merit))
 }
 
 /// Within the acceptable tolerances (IPOPT's "solved to acceptable level"): small enough

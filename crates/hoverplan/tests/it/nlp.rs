@@ -293,9 +293,9 @@ fn digest(p: &hoverplan::plan::Plan) -> u64 {
 fn seed_one_plans_match_their_committed_digests() {
     let expected: [(&str, u64); 4] = [
         ("simple", 0xe525e94a2d06a2d5),
-        ("maze", 0x4cfd4827865b1c70),
+        ("maze", 0x18abe311807a2dc7),
         ("twostorey", 0xa2d2b5208c55ddb4),
-        ("cave", 0x80aae17819dcff98),
+        ("cave", 0x0d8e3467ee0e0d99),
     ];
     let mut got = Vec::new();
     for (name, want) in expected {
@@ -458,4 +458,27 @@ mod ipopt {
         // Not retried from the other guesses: it would fail the same way.
         assert_eq!(p.solver.attempts.len(), 1, "{:?}", p.solver.attempts);
     }
+}
+
+/// The second-order correction against the Maratos effect: on CAVE seed 1 the plain SQP creeps
+/// through a long tail of trust-region-limited steps; with the correction the trust region can
+/// grow, and the same verified plan quality is reached in fewer iterations.
+#[test]
+fn the_second_order_correction_shortens_the_tail_on_cave() {
+    let plain = Scenario::resolve("cave").unwrap();
+    let mut soc = plain.clone();
+    soc.settings.solver.second_order_correction = true;
+    let (p0, p1) = (plan(&plain, 1), plan(&soc, 1));
+    assert_eq!(p0.status, PlanStatus::Success);
+    assert_eq!(p1.status, PlanStatus::Success);
+    assert!(p1.solver.history.iter().any(|h| h.corrected), "no corrected step was accepted");
+    assert!(!p0.solver.history.iter().any(|h| h.corrected));
+    assert!(
+        p1.solver.iterations < p0.solver.iterations,
+        "{} iterations with the correction, {} without",
+        p1.solver.iterations,
+        p0.solver.iterations
+    );
+    // Not a worse optimum: J within 1 % of the uncorrected solve's.
+    assert!(p1.solver.objective <= 1.01 * p0.solver.objective, "{} vs {}", p1.solver.objective, p0.solver.objective);
 }
