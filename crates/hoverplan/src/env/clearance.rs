@@ -141,8 +141,29 @@ impl Environment {
         max_dist: f64,
         band: f64,
     ) -> Vec<(u32, SegmentClearance)> {
+        self.segment_triangles_near_nearest_from(a, b, max_dist, band, None)
+    }
+
+    /// [`segment_triangles_near_nearest`](Self::segment_triangles_near_nearest), with the index
+    /// of a triangle likely to be near the segment (the previous sub-step chord's nearest): its
+    /// distance + `band` bounds the answer's cut from above, so the traversal starts with that
+    /// bound instead of `max_dist` and prunes most of the tree at once. The result is the same
+    /// whatever the hint (an exact bound, never a guess); an out-of-range hint is ignored.
+    pub fn segment_triangles_near_nearest_from(
+        &self,
+        a: Vec3,
+        b: Vec3,
+        max_dist: f64,
+        band: f64,
+        hint: Option<u32>,
+    ) -> Vec<(u32, SegmentClearance)> {
         let mut out = Vec::new();
         let mut bound = max_dist;
+        if let Some(id) = hint.filter(|&id| (id as usize) < self.mesh.indices().len()) {
+            let (d, ..) = super::geometry::segment_triangle(a, b, self.triangle(id));
+            // Slightly above, so rounding cannot prune the hinted triangle itself.
+            bound = bound.min((d + band) * (1.0 + 1e-12) + 1e-15);
+        }
         self.traverse_near_segment(a, b, &mut bound, |tri, id, bound| {
             let (d, ps, t, pt) = super::geometry::segment_triangle(a, b, tri);
             if d <= *bound {

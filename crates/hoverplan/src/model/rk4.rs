@@ -362,6 +362,10 @@ fn tangent_step(lin: &[Tangent; 4], h: f64, s: &State, du: &Control) -> State {
     rk4_combine(s, h, [&d1, &d2, &d3, &d4])
 }
 
+/// The states eq. 1 does not read (position, yaw): their sensitivity columns are unit vectors
+/// throughout, exactly what propagating them would give.
+const INVARIANT: [usize; 4] = [0, 1, 2, 8];
+
 /// Integrates one shooting interval of length `h` with `substeps` RK4 sub-steps under the
 /// constant command `u`, returning every sub-step state with its exact Jacobian.
 ///
@@ -382,6 +386,11 @@ pub fn rk4_interval(p: &VehicleParams, y0: &State, u: &Control, h: f64, substeps
         let lin = st.tangents(p);
         let mut next = Jac { dy: [[0.0; NY]; NY], du: [[0.0; NU]; NY] };
         for j in 0..NY {
+            if INVARIANT.contains(&j) {
+                // f reads neither position nor yaw, so these columns stay unit vectors.
+                next.dy[j][j] = 1.0;
+                continue;
+            }
             let col: State = std::array::from_fn(|i| jac.dy[i][j]);
             let out = tangent_step(&lin, dt, &col, &zero_u);
             for i in 0..NY {

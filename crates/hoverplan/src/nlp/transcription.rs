@@ -469,6 +469,9 @@ impl Transcription<'_> {
             // nearest triangle and those within KINK_BAND of it; a chord in contact keeps its
             // own −distβ piece.
             let mut cands: Vec<(u64, usize, usize, f64, Vec3, Vec3)> = Vec::new();
+            // The previous chord's nearest triangle: consecutive chords are centimetres apart,
+            // so it bounds the next gather's cut tightly from the start.
+            let mut hint: Option<u32> = None;
             for (ka, kb) in segs {
                 let (a, b) = match self.mode {
                     CollisionMode::Paper => (position(&yp), position(&yi)),
@@ -483,7 +486,8 @@ impl Transcription<'_> {
                         }
                     }
                     CollisionMode::Flown => {
-                        let near = self.env.segment_triangles_near_nearest(a, b, reach, KINK_BAND);
+                        let near = self.env.segment_triangles_near_nearest_from(a, b, reach, KINK_BAND, hint);
+                        hint = near.first().map(|f| f.0).or(hint);
                         let in_contact = near.first().is_some_and(|f| f.1.distance == 0.0);
                         if kb == GAP && !in_contact {
                             // The gap only matters where it tunnels; near a wall it is no part

@@ -51,6 +51,7 @@ proptest! {
         b in prop::array::uniform3(-4.0..10.0f64),
         reach in 0.1..3.0f64,
         band in 0.0..0.5f64,
+        hint in 0u32..100_000,
     ) {
         static CAVE: std::sync::OnceLock<Scenario> = std::sync::OnceLock::new();
         let s = CAVE.get_or_init(|| Scenario::resolve("cave").unwrap());
@@ -59,7 +60,14 @@ proptest! {
         let cut = full.first().map(|f| f.1.distance + band).unwrap_or(0.0);
         let want: Vec<u32> = full.iter().take_while(|c| c.1.distance <= cut).map(|c| c.0).collect();
         let got: Vec<u32> = s.env.segment_triangles_near_nearest(a, b, reach, band).iter().map(|c| c.0).collect();
-        prop_assert_eq!(got, want);
+        prop_assert_eq!(&got, &want);
+        // A hint (near, far or out of range) bounds the traversal but never changes the answer.
+        let n = s.env.triangles().count() as u32;
+        for hint in [want.first().copied(), Some(hint % n), Some(n + 5)] {
+            let hinted: Vec<u32> =
+                s.env.segment_triangles_near_nearest_from(a, b, reach, band, hint).iter().map(|c| c.0).collect();
+            prop_assert_eq!(&hinted, &want, "hint {:?}", hint);
+        }
     }
 
     /// Algorithm 1 on a collision-free chord of SIMPLE keeps every refined segment at least
