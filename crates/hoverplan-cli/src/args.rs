@@ -68,9 +68,14 @@ pub struct FlyArgs {
     /// Intervals flown between replans.
     #[arg(long, default_value_t = 2)]
     pub execute: usize,
-    /// Wall-clock budget per replan, s.
+    /// Wall-clock budget per replan, s. A solve cut short by it still counts if its commands
+    /// verify, and the next replan resumes it when the vehicle held its hover.
     #[arg(long, default_value_t = 0.5)]
     pub time_limit: f64,
+    /// SQP iterations per replan (default: the scenario's `solver.max_iterations`): the
+    /// deterministic counterpart of --time-limit; a cut-short solve is handled the same way.
+    #[arg(long)]
+    pub replan_iterations: Option<usize>,
     /// Worker threads (default: all cores).
     #[arg(long)]
     pub threads: Option<usize>,

@@ -515,6 +515,7 @@ fn fly_reaches_the_goal_and_its_flight_verifies() {
     assert!(replans.len() >= 2, "a receding-horizon flight replans");
     for r in replans {
         assert!(r["t"].as_f64().is_some() && r["solve_s"].as_f64().unwrap() > 0.0 && r["status"].is_string());
+        assert!(r["resumed"].is_boolean());
     }
     let n = doc["scenario"]["horizon_steps"].as_u64().unwrap() as usize;
     assert_eq!(doc["controls"].as_array().unwrap().len(), n);
@@ -523,4 +524,7 @@ fn fly_reaches_the_goal_and_its_flight_verifies() {
     let o = hoverplan(&["verify", out.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(0), "{}", stdout(&o));
     assert_eq!(hoverplan(&["fly", "simple", "--execute", "0"]).status.code(), Some(2));
+    let o = hoverplan(&["fly", "simple", "--replan-iterations", "0"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("--replan-iterations 0"), "{}", stderr(&o));
 }

@@ -33,12 +33,16 @@ pub fn run(args: FlyArgs) -> anyhow::Result<ExitCode> {
             anyhow::bail!("{name} {v}: must be a positive number of seconds");
         }
     }
+    if args.replan_iterations == Some(0) {
+        anyhow::bail!("--replan-iterations 0: need at least one SQP iteration per replan");
+    }
     let seed = args.seed.unwrap_or(s.settings.seed);
     let opt = FlyOptions {
         horizon_steps: args.horizon,
         interval: args.interval,
         execute_steps: args.execute,
         replan_budget: args.time_limit,
+        replan_iterations: args.replan_iterations,
         ..FlyOptions::default()
     };
     let t = Instant::now();
@@ -55,6 +59,7 @@ pub fn run(args: FlyArgs) -> anyhow::Result<ExitCode> {
     let mut solves: Vec<f64> = f.replans.iter().map(|r| r.solve_s).collect();
     solves.sort_by(f64::total_cmp);
     let accepted = f.replans.iter().filter(|r| r.status == "accepted").count();
+    let resumed = f.replans.iter().filter(|r| r.resumed).count();
     let mean_iterations = f.replans.iter().map(|r| r.iterations as f64).sum::<f64>() / f.replans.len().max(1) as f64;
     let (p50, p99, max) =
         (percentile(&solves, 0.5), percentile(&solves, 0.99), solves.last().copied().unwrap_or(f64::NAN));
@@ -63,7 +68,7 @@ pub fn run(args: FlyArgs) -> anyhow::Result<ExitCode> {
         println!("  {m}");
     }
     println!(
-        "  flight {tf:.1} s in {} intervals of {} s; {} replans ({accepted} accepted, {mean_iterations:.1} SQP iterations on average), solve p50 {:.1} ms, p99 {:.1} ms, max {:.1} ms; wall {:.2} s",
+        "  flight {tf:.1} s in {} intervals of {} s; {} replans ({accepted} accepted, {resumed} resumed, {mean_iterations:.1} SQP iterations on average), solve p50 {:.1} ms, p99 {:.1} ms, max {:.1} ms; wall {:.2} s",
         f.controls.len(),
         f.interval,
         f.replans.len(),

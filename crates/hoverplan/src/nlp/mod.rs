@@ -12,7 +12,7 @@ pub mod sqp;
 pub mod transcription;
 
 pub use settings::{Backend, CollisionMode, Contact, InitialGuess, IpoptHessian, IpoptOption, SolverSettings};
-pub use sqp::{solve, solve_until, SolveReport, SolverStatus};
+pub use sqp::{solve, solve_resumed, solve_until, SolveReport, SolverStatus, SqpState};
 pub use transcription::{Evaluation, Transcription};
 
 /// Solves the NLP from `x0` with the backend `set.backend` names (within `deadline`, if any).
@@ -25,6 +25,19 @@ pub fn solve_configured(
     set: &SolverSettings,
     deadline: Option<std::time::Instant>,
 ) -> SolveReport {
+    solve_configured_from(tr, x0, None, set, deadline)
+}
+
+/// [`solve_configured`], resuming the SQP from `resume` (a timed-out run's state on the same
+/// problem) when given; IPOPT, which keeps no such state, starts from the state's iterate.
+pub fn solve_configured_from(
+    tr: &Transcription,
+    x0: &[f64],
+    resume: Option<&SqpState>,
+    set: &SolverSettings,
+    deadline: Option<std::time::Instant>,
+) -> SolveReport {
+    let x0 = resume.map_or(x0, |r| &r.x[..]);
     let failed = |why: String| {
         tracing::error!("{why}");
         let why = format!("the {} backend could not run: {why}", set.backend.name());
@@ -42,10 +55,14 @@ pub fn solve_configured(
             stationarity: f64::NAN,
             history: Vec::new(),
             failure: Some(why),
+            resume: None,
         }
     };
     match set.backend {
-        Backend::Sqp => solve_until(tr, x0, set, &mut qp::ClarabelQp, deadline),
+        Backend::Sqp => match resume {
+            Some(r) => solve_resumed(tr, r, set, &mut qp::ClarabelQp, deadline),
+            None => solve_until(tr, x0, set, &mut qp::ClarabelQp, deadline),
+        },
         #[cfg(feature = "ipopt")]
         Backend::Ipopt => ipopt::solve_until(tr, x0, set, deadline).unwrap_or_else(|e| failed(e.to_string())),
         #[cfg(not(feature = "ipopt"))]

@@ -33,6 +33,18 @@ pub enum SolverStatus {
     Timeout,
 }
 
+/// Where an SQP run stood when its deadline passed (or its iteration limit): the iterate, trust-region radius, penalty
+/// and defect multipliers (the Hessian's weights). [`solve_resumed`] continues from it, so a
+/// solve split over several short budgets takes the path one long solve would.
+#[derive(Debug, Clone)]
+pub struct SqpState {
+    /// The current iterate (not necessarily feasible).
+    pub x: Vec<f64>,
+    radius: f64,
+    rho: f64,
+    lambda: Vec<f64>,
+}
+
 /// The solver's outcome.
 #[derive(Debug, Clone)]
 pub struct SolveReport {
@@ -60,6 +72,9 @@ pub struct SolveReport {
     pub history: Vec<IterationLog>,
     /// Why a backend could not run (it then returns its starting point), for the plan's message.
     pub failure: Option<String>,
+    /// From the SQP, when it stopped on its deadline or iteration limit: where it stood, to
+    /// resume from.
+    pub resume: Option<SqpState>,
 }
 
 /// What one SQP iteration did.
@@ -111,6 +126,7 @@ impl Progress {
             stationarity: self.stationarity,
             history: self.history,
             failure: None,
+            resume: None,
         }
     }
 
@@ -195,15 +211,40 @@ pub fn solve_until(
     qp_solver: &mut dyn QpSolver,
     deadline: Option<Instant>,
 ) -> SolveReport {
+    let start = SqpState { x: x0.to_vec(), radius: 1.0, rho: set.penalty, lambda: vec![0.0; 10 * tr.n] };
+    run(tr, start, set, qp_solver, deadline)
+}
+
+/// [`solve_until`] continued from where an earlier run on the same transcription timed out
+/// (its report's `resume`). A state of another size (another problem) starts afresh from its
+/// iterate.
+pub fn solve_resumed(
+    tr: &Transcription,
+    from: &SqpState,
+    set: &SolverSettings,
+    qp_solver: &mut dyn QpSolver,
+    deadline: Option<Instant>,
+) -> SolveReport {
+    if from.lambda.len() != 10 * tr.n {
+        return solve_until(tr, &from.x, set, qp_solver, deadline);
+    }
+    run(tr, from.clone(), set, qp_solver, deadline)
+}
+
+fn run(
+    tr: &Transcription,
+    start: SqpState,
+    set: &SolverSettings,
+    qp_solver: &mut dyn QpSolver,
+    deadline: Option<Instant>,
+) -> SolveReport {
     let _span = tracing::info_span!("sqp", n = tr.n).entered();
     let n = tr.dim();
     let (lo, hi) = tr.bounds();
-    let mut x: Vec<f64> = x0.iter().zip(lo.iter().zip(&hi)).map(|(v, (l, h))| v.clamp(*l, *h)).collect();
-    let mut rho = set.penalty;
+    let SqpState { x, mut radius, mut rho, mut lambda } = start;
+    let mut x: Vec<f64> = x.iter().zip(lo.iter().zip(&hi)).map(|(v, (l, h))| v.clamp(*l, *h)).collect();
     let cost_hess = tr.cost_hessian();
-    let mut lambda = vec![0.0; 10 * tr.n];
     let scales = tr.scales();
-    let mut radius = 1.0f64;
     let mut tr = tr.clone();
     tr.screen = screen_for(set, radius);
     tr.deadline = deadline;
@@ -220,7 +261,8 @@ pub fn solve_until(
             best = Some((x.clone(), ev.clone()));
         }
         if late() || ev.incomplete {
-            return match best {
+            let resume = SqpState { x: x.clone(), radius, rho, lambda: lambda.clone() };
+            let mut r = match best {
                 Some((bx, bev)) => pr.finish(SolverStatus::Timeout, bx, it, &bev),
                 None => {
                     let incomplete = ev.incomplete;
@@ -231,6 +273,8 @@ pub fn solve_until(
                     r
                 }
             };
+            r.resume = Some(resume);
+            return r;
         }
         let t = Instant::now();
         let mut hess = cost_hess.clone();
@@ -365,7 +409,10 @@ pub fn solve_until(
     }
     let status =
         if acceptable(&ev, pr.stationarity, set) { SolverStatus::Acceptable } else { SolverStatus::MaxIterations };
-    pr.finish(status, x, set.max_iterations, &ev)
+    let resume = SqpState { x: x.clone(), radius, rho, lambda };
+    let mut r = pr.finish(status, x, set.max_iterations, &ev);
+    r.resume = Some(resume);
+    r
 }
 
 /// The second-order corrected trial x + d + p (clamped into the bounds) and its merit, for the

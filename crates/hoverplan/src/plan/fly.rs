@@ -7,7 +7,7 @@
 use super::{arc_length_guess, transcription_of};
 use crate::env::Vec3;
 use crate::model::{hover_control, hover_state, position, rk4_states, Control, State};
-use crate::nlp::{solve_configured, SolverStatus};
+use crate::nlp::{solve_configured_from, SolverStatus, SqpState};
 use crate::roadmap::{find_path, path_length, point_at_arc_length};
 use crate::scenario::Scenario;
 use crate::verify::{self, END_POS_TOL, END_VEL_TOL};
@@ -27,6 +27,10 @@ pub struct FlyOptions {
     pub lookahead_speed: f64,
     /// Wall-clock budget per replan, s (the solve stops by then; its result must still verify).
     pub replan_budget: f64,
+    /// SQP iterations per replan, if limited: the deterministic counterpart of the budget (a
+    /// real-time iteration scheme). A cut-short solve is resumed by the next replan, like one
+    /// that ran out of budget.
+    pub replan_iterations: Option<usize>,
     /// Give up after this many replans.
     pub max_replans: usize,
 }
@@ -39,6 +43,7 @@ impl Default for FlyOptions {
             execute_steps: 2,
             lookahead_speed: 0.6,
             replan_budget: 0.5,
+            replan_iterations: None,
             max_replans: 400,
         }
     }
@@ -55,6 +60,8 @@ pub struct Replan {
     pub status: String,
     /// SQP iterations.
     pub iterations: usize,
+    /// It continued the previous replan's cut-short solve (see `FlyOptions::replan_iterations`).
+    pub resumed: bool,
 }
 
 /// A flown receding-horizon flight.
@@ -141,6 +148,7 @@ pub fn fly(scenario: &Scenario, seed: u64, opt: &FlyOptions) -> Flight {
     // The held plan: its remaining commands (it ends in a verified hover).
     let mut held: Vec<Control> = Vec::new();
     let mut failures = 0;
+    let mut resume: Option<Resume> = None;
     for _ in 0..opt.max_replans {
         let y = *flight.states.last().expect("non-empty");
         let t_now = flight.controls.len() as f64 * h;
@@ -156,9 +164,13 @@ pub fn fly(scenario: &Scenario, seed: u64, opt: &FlyOptions) -> Flight {
         let sub = if s_goal >= total { goal } else { point_at_arc_length(&refined, s_goal).0 };
         let yf = hover_state(p, sub.to_array(), 0.0);
         let t = Instant::now();
-        let status = replan(scenario, &y, &yf, &held, &piece(&refined, s_now, s_goal), n, h, substeps, opt, &refined);
+        let guide = piece(&refined, s_now, s_goal);
+        let resumed = resume.take().filter(|r: &Resume| r.continues(&y, &yf)).map(|r| r.state);
+        let was_resumed = resumed.is_some();
+        let (status, iterations, last) =
+            replan(scenario, &y, &yf, &held, &guide, n, h, substeps, opt, &refined, resumed.as_ref());
         let solve_s = t.elapsed().as_secs_f64();
-        let (status, iterations) = status;
+        resume = last.map(|state| Resume { y, yf, state });
         let status = match status {
             Ok(controls) => {
                 held = controls;
@@ -166,11 +178,16 @@ pub fn fly(scenario: &Scenario, seed: u64, opt: &FlyOptions) -> Flight {
                 "accepted".to_string()
             }
             Err(why) => {
-                failures += 1;
+                // A solve cut short by the budget after at least one iteration goes on in the
+                // next replan: that is progress, not a failure (`max_replans` still bounds the
+                // flight). A budget too short for even one iteration is a failure.
+                if resume.is_none() || iterations == 0 {
+                    failures += 1;
+                }
                 why
             }
         };
-        flight.replans.push(Replan { t: t_now, solve_s, status, iterations });
+        flight.replans.push(Replan { t: t_now, solve_s, status, iterations, resumed: was_resumed });
         if held.is_empty() {
             // Nothing held: the vehicle is at a hover (start, or a reached sub-goal) and stays.
             if failures >= 10 {
@@ -194,8 +211,34 @@ pub fn fly(scenario: &Scenario, seed: u64, opt: &FlyOptions) -> Flight {
     flight
 }
 
-/// One short-horizon solve from `y` to the hover `yf`, warm-started from the held plan; returns
-/// its commands if it converged and its 1 ms rollout verifies, else why not.
+/// Where a replan that ran out of its budget stopped: the next replan continues from there when
+/// it poses the same problem (the vehicle held its hover, so the start and sub-goal are
+/// unchanged), so a budget too short for one whole solve still converges over several.
+struct Resume {
+    y: State,
+    yf: State,
+    state: SqpState,
+}
+
+impl Resume {
+    /// Nearly the same problem: a start and a sub-goal that moved by at most the drift of a held
+    /// hover that ended within the verifier's tolerances (the sub-goal follows the start's
+    /// projection on the path), so its iterate is still a near-solution.
+    fn continues(&self, y: &State, yf: &State) -> bool {
+        let near = |a: &State, b: &State| a.iter().zip(b).all(|(a, b)| (a - b).abs() <= RESUME_DRIFT);
+        near(&self.y, y) && near(&self.yf, yf)
+    }
+}
+
+/// See [`Resume::continues`]: 5 cm, 5 cm/s, 0.05 rad, 0.05 N.
+const RESUME_DRIFT: f64 = 0.05;
+
+/// One short-horizon solve from `y` to the hover `yf`, warm-started from `resume` (the last
+/// iterate of a timed-out solve of this same problem) or else the held plan. Returns its
+/// commands if it converged, or ran out of budget at a point whose 1 ms rollout still verifies
+/// (the solver's feasible iterate of lowest J, else its last), else why not; with the SQP
+/// iterations, and the state to resume from when it was cut short.
+#[allow(clippy::too_many_arguments)]
 fn replan(
     scenario: &Scenario,
     y: &State,
@@ -207,7 +250,8 @@ fn replan(
     substeps: usize,
     opt: &FlyOptions,
     refined: &[Vec3],
-) -> (Result<Vec<Control>, String>, usize) {
+    resume: Option<&SqpState>,
+) -> (Result<Vec<Control>, String>, usize, Option<SqpState>) {
     let set = &scenario.settings;
     let p = &set.vehicle;
     // Warm start: the held commands, then hover; states by rollout from y (so the defects start
@@ -226,15 +270,26 @@ fn replan(
     };
     states[0] = *y;
     let (tr, x0) = transcription_of(set, &scenario.env, h, *y, *yf, &controls, states, refined);
+    let resume = resume.filter(|r| r.x.len() == x0.len());
     let deadline = Instant::now() + Duration::from_secs_f64(opt.replan_budget);
-    let rep = solve_configured(&tr, &x0, &set.solver, Some(deadline));
-    if !matches!(rep.status, SolverStatus::Converged | SolverStatus::Acceptable) {
-        return (Err(format!("{:?}", rep.status).to_lowercase()), rep.iterations);
+    let mut solver = set.solver.clone();
+    if let Some(k) = opt.replan_iterations {
+        solver.max_iterations = k.max(1);
+    }
+    let rep = solve_configured_from(&tr, &x0, resume, &solver, Some(deadline));
+    let cut_short = rep.status == SolverStatus::Timeout
+        || (rep.status == SolverStatus::MaxIterations && opt.replan_iterations.is_some());
+    let last = if cut_short { rep.resume.clone() } else { None };
+    // Cut short, the solver returns its feasible iterate of lowest J if it met one, else its
+    // last: not optimal, but commands whose 1 ms rollout the verification below accepts only if
+    // they keep d_min and end in the sub-goal hover, like any other plan's.
+    if !(matches!(rep.status, SolverStatus::Converged | SolverStatus::Acceptable) || cut_short) {
+        return (Err(format!("{:?}", rep.status).to_lowercase()), rep.iterations, last);
     }
     let controls: Vec<Control> = (1..=n).map(|i| tr.control(&rep.x, i)).collect();
     let (rv, _) = verify::verify(&scenario.env, p, y, &controls, h, [yf[0], yf[1], yf[2]], set.d_min);
     if !rv.safe {
-        return (Err("unsafe".into()), rep.iterations);
+        return (Err("unsafe".into()), rep.iterations, last);
     }
-    (Ok(controls), rep.iterations)
+    (Ok(controls), rep.iterations, None)
 }

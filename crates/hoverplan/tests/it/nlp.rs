@@ -482,3 +482,31 @@ fn the_second_order_correction_shortens_the_tail_on_cave() {
     // Not a worse optimum: J within 1 % of the uncorrected solve's.
     assert!(p1.solver.objective <= 1.01 * p0.solver.objective, "{} vs {}", p1.solver.objective, p0.solver.objective);
 }
+
+/// A solve stopped early and resumed from its reported state takes the same path as one
+/// uninterrupted solve: the same iterates (their J), the same trust region, the same result.
+#[test]
+fn a_resumed_solve_continues_the_interrupted_one() {
+    let s = Scenario::resolve("simple").unwrap();
+    let (_, r) = find_path(&s, 1);
+    let (tr, x0) = transcription(&s, &r.unwrap().refined);
+    let set = s.settings.solver.clone();
+    let whole = solve(&tr, &x0, &set, &mut ClarabelQp);
+    assert_eq!(whole.status, SolverStatus::Converged);
+    let k = 4;
+    assert!(whole.iterations > k + 2, "{} iterations", whole.iterations);
+    let mut short = set.clone();
+    short.max_iterations = k;
+    let first = solve(&tr, &x0, &short, &mut ClarabelQp);
+    assert_eq!(first.status, SolverStatus::MaxIterations);
+    let state = first.resume.expect("a state to resume from");
+    let rest = hoverplan::nlp::solve_resumed(&tr, &state, &set, &mut ClarabelQp, None);
+    assert_eq!(rest.status, SolverStatus::Converged);
+    assert_eq!(k + rest.iterations, whole.iterations);
+    for (j, h) in rest.history.iter().enumerate() {
+        let w = &whole.history[k + j];
+        assert_eq!((h.objective, h.radius, h.step), (w.objective, w.radius, w.step), "iteration {}", k + j);
+    }
+    assert_eq!(rest.x, whole.x);
+    assert!(whole.resume.is_none(), "a converged solve leaves nothing to resume");
+}

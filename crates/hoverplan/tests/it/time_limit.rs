@@ -66,3 +66,24 @@ fn receding_horizon_flights_reach_the_goal_holding_hover_terminated_plans() {
         assert_eq!(fly(&s, 1, &opt).controls, f.controls);
     }
 }
+
+/// A replan cut short (here by an iteration cap, the deterministic counterpart of the time
+/// budget) still flies when its commands verify, and the next replan resumes its solve while
+/// the vehicle holds its hover: two SQP iterations per replan still bring MAZE to its goal.
+#[test]
+fn replans_cut_to_two_iterations_resume_and_reach_the_goal() {
+    use hoverplan::plan::{fly, FlyOptions};
+    use hoverplan::verify::verify;
+    let s = Scenario::resolve("maze").unwrap();
+    let opt = FlyOptions { replan_budget: 60.0, replan_iterations: Some(2), ..FlyOptions::default() };
+    let f = fly(&s, 1, &opt);
+    assert!(f.reached, "{:?}", f.message);
+    assert!(f.replans.iter().all(|r| r.iterations <= 2));
+    assert!(f.replans.iter().any(|r| r.resumed), "no replan resumed a cut-short solve");
+    assert!(f.replans.iter().any(|r| r.resumed && r.status == "accepted"), "no resumed solve was flown");
+    let set = &s.settings;
+    let y0 = hoverplan::model::hover_state(&set.vehicle, set.start, 0.0);
+    let (rep, _) = verify(&s.env, &set.vehicle, &y0, &f.controls, f.interval, set.goal, set.d_min);
+    assert!(rep.safe, "the whole flight fails verification: {rep:?}");
+    assert_eq!(fly(&s, 1, &opt).controls, f.controls, "same seed, same flight");
+}

@@ -192,5 +192,6 @@ pub fn solve_until(
         history: Vec::new(),
         // Statuses from -10 down mean IPOPT could not work on the problem at all.
         failure: (code.0 <= -10).then(|| format!("IPOPT returned {} ({})", code.name(), code.0)),
+        resume: None,
     })
 }
