@@ -139,35 +139,53 @@ pub fn rk4_adjoint(
     let mut w = *lambda;
     let mut du = [0.0; NU];
     for lin in lins.iter().rev() {
-        // y' = y + dt/6 (k1 + 2 k2 + 2 k3 + k4), with y2 = y + dt/2 k1, y3 = y + dt/2 k2,
-        // y4 = y + dt k3 and k_j = f(y_j, u).
-        let mut bar_y = w;
-        let mut bar_k1: State = std::array::from_fn(|i| dt / 6.0 * w[i]);
-        let mut bar_k2: State = std::array::from_fn(|i| dt / 3.0 * w[i]);
-        let mut bar_k3: State = std::array::from_fn(|i| dt / 3.0 * w[i]);
-        let bar_k4: State = std::array::from_fn(|i| dt / 6.0 * w[i]);
-        let mut bar_y4 = [0.0; NY];
-        lin[3].apply_transpose(&bar_k4, &mut bar_y4, &mut du);
-        for i in 0..NY {
-            bar_y[i] += bar_y4[i];
-            bar_k3[i] += dt * bar_y4[i];
-        }
-        let mut bar_y3 = [0.0; NY];
-        lin[2].apply_transpose(&bar_k3, &mut bar_y3, &mut du);
-        for i in 0..NY {
-            bar_y[i] += bar_y3[i];
-            bar_k2[i] += 0.5 * dt * bar_y3[i];
-        }
-        let mut bar_y2 = [0.0; NY];
-        lin[1].apply_transpose(&bar_k2, &mut bar_y2, &mut du);
-        for i in 0..NY {
-            bar_y[i] += bar_y2[i];
-            bar_k1[i] += 0.5 * dt * bar_y2[i];
-        }
-        lin[0].apply_transpose(&bar_k1, &mut bar_y, &mut du);
-        w = bar_y;
+        w = reverse_step(lin, dt, &w, &mut du, |_, _| {});
     }
     (w, du)
+}
+
+/// One RK4 sub-step backwards: the adjoint of its start state from that of its end, `w`, with
+/// the control's adjoint accumulated into `du`. `slope(s, k̄_s)` sees each stage slope's
+/// adjoint once it is complete (the weight of that stage's curvature).
+#[inline]
+fn reverse_step(
+    lin: &[Tangent; 4],
+    dt: f64,
+    w: &State,
+    du: &mut Control,
+    mut slope: impl FnMut(usize, &State),
+) -> State {
+    // y' = y + dt/6 (k1 + 2 k2 + 2 k3 + k4), with y2 = y + dt/2 k1, y3 = y + dt/2 k2,
+    // y4 = y + dt k3 and k_j = f(y_j, u).
+    let mut bar_y = *w;
+    let mut bar_k1: State = std::array::from_fn(|i| dt / 6.0 * w[i]);
+    let mut bar_k2: State = std::array::from_fn(|i| dt / 3.0 * w[i]);
+    let mut bar_k3: State = std::array::from_fn(|i| dt / 3.0 * w[i]);
+    let bar_k4: State = std::array::from_fn(|i| dt / 6.0 * w[i]);
+    slope(3, &bar_k4);
+    let mut bar_y4 = [0.0; NY];
+    lin[3].apply_transpose(&bar_k4, &mut bar_y4, du);
+    for i in 0..NY {
+        bar_y[i] += bar_y4[i];
+        bar_k3[i] += dt * bar_y4[i];
+    }
+    slope(2, &bar_k3);
+    let mut bar_y3 = [0.0; NY];
+    lin[2].apply_transpose(&bar_k3, &mut bar_y3, du);
+    for i in 0..NY {
+        bar_y[i] += bar_y3[i];
+        bar_k2[i] += 0.5 * dt * bar_y3[i];
+    }
+    slope(1, &bar_k2);
+    let mut bar_y2 = [0.0; NY];
+    lin[1].apply_transpose(&bar_k2, &mut bar_y2, du);
+    for i in 0..NY {
+        bar_y[i] += bar_y2[i];
+        bar_k1[i] += 0.5 * dt * bar_y2[i];
+    }
+    slope(0, &bar_k1);
+    lin[0].apply_transpose(&bar_k1, &mut bar_y, du);
+    bar_y
 }
 
 /// The variables the interval map is curved in: (θ0, φ0, T0, u_θ, u_φ, u_T). The other entries
@@ -260,37 +278,9 @@ pub fn rk4_curvature(
                 }
             }
         };
-        // The reverse sweep of `rk4_adjoint`, with each slope's adjoint also weighting its
-        // stage's curvature once it is complete.
-        let mut bar_y = w;
-        let mut bar_k1: State = std::array::from_fn(|i| dt / 6.0 * w[i]);
-        let mut bar_k2: State = std::array::from_fn(|i| dt / 3.0 * w[i]);
-        let mut bar_k3: State = std::array::from_fn(|i| dt / 3.0 * w[i]);
-        let bar_k4: State = std::array::from_fn(|i| dt / 6.0 * w[i]);
-        curve(3, &bar_k4, &mut hess);
-        let mut bar_y4 = [0.0; NY];
-        lin[3].apply_transpose(&bar_k4, &mut bar_y4, &mut du);
-        for i in 0..NY {
-            bar_y[i] += bar_y4[i];
-            bar_k3[i] += dt * bar_y4[i];
-        }
-        curve(2, &bar_k3, &mut hess);
-        let mut bar_y3 = [0.0; NY];
-        lin[2].apply_transpose(&bar_k3, &mut bar_y3, &mut du);
-        for i in 0..NY {
-            bar_y[i] += bar_y3[i];
-            bar_k2[i] += 0.5 * dt * bar_y3[i];
-        }
-        curve(1, &bar_k2, &mut hess);
-        let mut bar_y2 = [0.0; NY];
-        lin[1].apply_transpose(&bar_k2, &mut bar_y2, &mut du);
-        for i in 0..NY {
-            bar_y[i] += bar_y2[i];
-            bar_k1[i] += 0.5 * dt * bar_y2[i];
-        }
-        curve(0, &bar_k1, &mut hess);
-        lin[0].apply_transpose(&bar_k1, &mut bar_y, &mut du);
-        w = bar_y;
+        // The reverse sweep of `rk4_adjoint`, each slope's adjoint also weighting its stage's
+        // curvature.
+        w = reverse_step(lin, dt, &w, &mut du, |s, bar_k| curve(s, bar_k, &mut hess));
     }
     hess
 }
