@@ -56,6 +56,10 @@ pub struct FlyArgs {
     /// Seed of the roadmap; defaults to the scenario's `seed`.
     #[arg(long)]
     pub seed: Option<u64>,
+    /// Fly once per seed of an inclusive range `A..B` (or a single seed) and end with a summary
+    /// over all flights' replans (instead of --seed; not with --out).
+    #[arg(long)]
+    pub seeds: Option<String>,
     /// Write the flown trajectory in the plan.json format, with a `replans` array (atomically).
     #[arg(long)]
     pub out: Option<PathBuf>,

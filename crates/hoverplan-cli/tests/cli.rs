@@ -524,6 +524,14 @@ fn fly_reaches_the_goal_and_its_flight_verifies() {
     let o = hoverplan(&["verify", out.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(0), "{}", stdout(&o));
     assert_eq!(hoverplan(&["fly", "simple", "--execute", "0"]).status.code(), Some(2));
+    // Several seeds: one summary line over every flight's replans.
+    let o = hoverplan(&["fly", "simple", "--seeds", "1..2", "--replan-iterations", "3"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stdout(&o));
+    assert!(stdout(&o).contains("simple seed 1:") && stdout(&o).contains("simple seed 2:"), "{}", stdout(&o));
+    assert!(stdout(&o).contains("2 flights: 2/2 reached and verified"), "{}", stdout(&o));
+    let o = hoverplan(&["fly", "simple", "--seeds", "1..2", "--out", "x.json"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("--seeds"), "{}", stderr(&o));
     let o = hoverplan(&["fly", "simple", "--replan-iterations", "0"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("--replan-iterations 0"), "{}", stderr(&o));

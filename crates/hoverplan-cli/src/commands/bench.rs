@@ -21,7 +21,7 @@ fn paper_row(name: &str) -> Option<[f64; 4]> {
     }
 }
 
-fn parse_seeds(s: &str) -> anyhow::Result<Vec<u64>> {
+pub(crate) fn parse_seeds(s: &str) -> anyhow::Result<Vec<u64>> {
     let bad = || anyhow::anyhow!("--seeds {s:?}: expected a seed or an inclusive range A..B, e.g. 1..10");
     match s.split_once("..") {
         Some((a, b)) => {

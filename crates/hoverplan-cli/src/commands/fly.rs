@@ -36,7 +36,15 @@ pub fn run(args: FlyArgs) -> anyhow::Result<ExitCode> {
     if args.replan_iterations == Some(0) {
         anyhow::bail!("--replan-iterations 0: need at least one SQP iteration per replan");
     }
-    let seed = args.seed.unwrap_or(s.settings.seed);
+    let seeds = match &args.seeds {
+        Some(r) => {
+            if args.seed.is_some() || args.out.is_some() {
+                anyhow::bail!("--seeds flies several flights: it takes neither --seed nor --out");
+            }
+            super::bench::parse_seeds(r)?
+        }
+        None => vec![args.seed.unwrap_or(s.settings.seed)],
+    };
     let opt = FlyOptions {
         horizon_steps: args.horizon,
         interval: args.interval,
@@ -45,8 +53,49 @@ pub fn run(args: FlyArgs) -> anyhow::Result<ExitCode> {
         replan_iterations: args.replan_iterations,
         ..FlyOptions::default()
     };
+    let flights =
+        seeds.iter().map(|&seed| one(&args, &s, seed, &opt, load_s)).collect::<anyhow::Result<Vec<Summary>>>()?;
+    if flights.len() > 1 {
+        let mut solves: Vec<f64> = flights.iter().flat_map(|f| f.solves.iter().copied()).collect();
+        solves.sort_by(f64::total_cmp);
+        let reached: Vec<f64> = flights.iter().filter(|f| f.safe).map(|f| f.flight_s).collect();
+        println!(
+            "{} flights: {}/{} reached and verified, median flight {:.1} s; {} replans ({} accepted, {} resumed), \
+             solve p50 {:.1} ms, p99 {:.1} ms, max {:.1} ms over all of them",
+            flights.len(),
+            reached.len(),
+            flights.len(),
+            percentile_of(reached),
+            solves.len(),
+            flights.iter().map(|f| f.accepted).sum::<usize>(),
+            flights.iter().map(|f| f.resumed).sum::<usize>(),
+            percentile(&solves, 0.5) * 1e3,
+            percentile(&solves, 0.99) * 1e3,
+            solves.last().copied().unwrap_or(f64::NAN) * 1e3,
+        );
+    }
+    Ok(if flights.iter().all(|f| f.safe) { ExitCode::SUCCESS } else { ExitCode::from(1) })
+}
+
+/// The median of unsorted values (NaN when empty).
+fn percentile_of(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    percentile(&v, 0.5)
+}
+
+/// What one flight contributes to a `--seeds` summary.
+struct Summary {
+    safe: bool,
+    flight_s: f64,
+    solves: Vec<f64>,
+    accepted: usize,
+    resumed: usize,
+}
+
+/// Flies one seed, prints its summary and writes `--out`.
+fn one(args: &FlyArgs, s: &Scenario, seed: u64, opt: &FlyOptions, load_s: f64) -> anyhow::Result<Summary> {
     let t = Instant::now();
-    let f = super::with_threads(args.threads, || fly(&s, seed, &opt))?;
+    let f = super::with_threads(args.threads, || fly(s, seed, opt))?;
     let total_s = t.elapsed().as_secs_f64();
     let set = &s.settings;
     let tf = f.controls.len() as f64 * f.interval;
@@ -114,5 +163,5 @@ pub fn run(args: FlyArgs) -> anyhow::Result<ExitCode> {
         hoverplan::atomic::write_atomic(out, serde_json::to_string_pretty(&doc)?.as_bytes())
             .map_err(|e| anyhow::anyhow!("cannot write {}: {e}", out.display()))?;
     }
-    Ok(if safe { ExitCode::SUCCESS } else { ExitCode::from(1) })
+    Ok(Summary { safe, flight_s: tf, solves, accepted, resumed })
 }
