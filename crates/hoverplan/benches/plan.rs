@@ -12,6 +12,20 @@ fn bench(c: &mut Criterion) {
         g.bench_function(BenchmarkId::new("total", name), |b| b.iter(|| plan(black_box(&s), 1).status));
     }
     g.finish();
+    // One NLP evaluation with derivatives at the paper's guess (seed 1's refined path): the
+    // rollouts with sensitivities and every sub-step chord's clearance gather, as each SQP
+    // iteration does it once (on one thread).
+    let mut g = c.benchmark_group("evaluate");
+    for name in builtin::NAMES {
+        let s = Scenario::resolve(name).unwrap();
+        let (_, r) = hoverplan::roadmap::find_path(&s, 1);
+        let (tr, x0) = hoverplan::plan::transcription(&s, &r.unwrap().refined);
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+        g.bench_function(BenchmarkId::new("derivatives", name), |b| {
+            b.iter(|| pool.install(|| tr.evaluate(black_box(&x0), true).collisions.len()))
+        });
+    }
+    g.finish();
 }
 
 criterion_group! {
