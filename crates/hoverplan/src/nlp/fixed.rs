@@ -122,19 +122,10 @@ impl Transcription<'_> {
         };
         let end = states.last().expect("non-empty");
         let g: Vec<f64> = (0..NY).map(|r| end[r] - yi[r]).collect();
-        let row0 = 10 * (i - 1);
         let mut jac = Vec::new();
         if let Some(jl) = jacs.as_ref().map(|j| j.last().expect("non-empty")) {
             jac.reserve(NY * (NY + NU + 1));
-            for r in 0..NY {
-                if let Some(col) = self.y_col(i - 1) {
-                    jac.extend((0..NY).map(|c| (row0 + r, col + c, jl.dy[r][c])));
-                }
-                jac.extend((0..NU).map(|c| (row0 + r, self.u_col(i) + c, jl.du[r][c])));
-                if let Some(col) = self.y_col(i) {
-                    jac.push((row0 + r, col + r, -1.0));
-                }
-            }
+            self.defect_blocks(i, jl, true, &mut jac);
         }
         let segs: Vec<(usize, usize, Vec3, Vec3)> = match self.mode {
             CollisionMode::Paper => vec![(0, 1, position(&yp), position(&yi))],

@@ -343,6 +343,27 @@ impl Transcription<'_> {
         }
     }
 
+    /// Interval i's defect Jacobian as triplets: ∂/∂y_{i−1} (when y_{i−1} is a variable), then
+    /// ∂/∂u_i, then ∂/∂y_i = −I (when y_i is one), from the end state's sensitivities `jac`.
+    /// With `zeros`, entries that happen to be zero are kept, for a structure that does not
+    /// depend on x (`nlp::fixed`).
+    pub(super) fn defect_blocks(&self, i: usize, jac: &Jac, zeros: bool, out: &mut Vec<(usize, usize, f64)>) {
+        let row0 = 10 * (i - 1);
+        let keep = |v: f64| zeros || v != 0.0;
+        if let Some(col) = self.y_col(i - 1) {
+            for r in 0..NY {
+                out.extend((0..NY).filter(|&c| keep(jac.dy[r][c])).map(|c| (row0 + r, col + c, jac.dy[r][c])));
+            }
+        }
+        let uc = self.u_col(i);
+        for r in 0..NY {
+            out.extend((0..NU).filter(|&c| keep(jac.du[r][c])).map(|c| (row0 + r, uc + c, jac.du[r][c])));
+        }
+        if let Some(col) = self.y_col(i) {
+            out.extend((0..NY).map(|r| (row0 + r, col + r, -1.0)));
+        }
+    }
+
     /// The sparse gradient of a collision piece of interval i with respect to x, from its
     /// gradients `ga`, `gb` at the segment's end points: the knots' positions (paper mode), or
     /// sub-step states `ka`, `kb` chained through the interval's sensitivities `jacs` to
@@ -543,29 +564,7 @@ impl Transcription<'_> {
                 ev.max_defect = ev.max_defect.max(d.abs());
             }
             if let Some(jac) = it.jac {
-                let row0 = 10 * k;
-                if let Some(col) = self.y_col(i - 1) {
-                    for r in 0..NY {
-                        for c in 0..NY {
-                            if jac.dy[r][c] != 0.0 {
-                                ev.defect_jac.push((row0 + r, col + c, jac.dy[r][c]));
-                            }
-                        }
-                    }
-                }
-                let uc = self.u_col(i);
-                for r in 0..NY {
-                    for c in 0..NU {
-                        if jac.du[r][c] != 0.0 {
-                            ev.defect_jac.push((row0 + r, uc + c, jac.du[r][c]));
-                        }
-                    }
-                }
-                if let Some(col) = self.y_col(i) {
-                    for r in 0..NY {
-                        ev.defect_jac.push((row0 + r, col + r, -1.0));
-                    }
-                }
+                self.defect_blocks(i, &jac, false, &mut ev.defect_jac);
             }
             ev.l1_violation += it.l1;
             ev.max_collision = ev.max_collision.max(it.max_c);
