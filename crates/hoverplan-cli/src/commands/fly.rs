@@ -58,14 +58,15 @@ pub fn run(args: FlyArgs) -> anyhow::Result<ExitCode> {
     if flights.len() > 1 {
         let mut solves: Vec<f64> = flights.iter().flat_map(|f| f.solves.iter().copied()).collect();
         solves.sort_by(f64::total_cmp);
-        let reached: Vec<f64> = flights.iter().filter(|f| f.safe).map(|f| f.flight_s).collect();
+        let mut reached: Vec<f64> = flights.iter().filter(|f| f.safe).map(|f| f.flight_s).collect();
+        reached.sort_by(f64::total_cmp);
         println!(
             "{} flights: {}/{} reached and verified, median flight {:.1} s; {} replans ({} accepted, {} resumed), \
              solve p50 {:.1} ms, p99 {:.1} ms, max {:.1} ms over all of them",
             flights.len(),
             reached.len(),
             flights.len(),
-            percentile_of(reached),
+            percentile(&reached, 0.5),
             solves.len(),
             flights.iter().map(|f| f.accepted).sum::<usize>(),
             flights.iter().map(|f| f.resumed).sum::<usize>(),
@@ -75,12 +76,6 @@ pub fn run(args: FlyArgs) -> anyhow::Result<ExitCode> {
         );
     }
     Ok(if flights.iter().all(|f| f.safe) { ExitCode::SUCCESS } else { ExitCode::from(1) })
-}
-
-/// The median of unsorted values (NaN when empty).
-fn percentile_of(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    percentile(&v, 0.5)
 }
 
 /// What one flight contributes to a `--seeds` summary.

@@ -28,8 +28,9 @@ pub fn solve_configured(
     solve_configured_from(tr, x0, None, set, deadline)
 }
 
-/// [`solve_configured`], resuming the SQP from `resume` (a timed-out run's state on the same
-/// problem) when given; IPOPT, which keeps no such state, starts from the state's iterate.
+/// [`solve_configured`], resuming the SQP from `resume` (a cut-short run's state on the same
+/// problem) when given; IPOPT, which keeps no such state, starts from the state's iterate. A
+/// state of another problem size is ignored: the solve starts from `x0`.
 pub fn solve_configured_from(
     tr: &Transcription,
     x0: &[f64],
@@ -37,6 +38,7 @@ pub fn solve_configured_from(
     set: &SolverSettings,
     deadline: Option<std::time::Instant>,
 ) -> SolveReport {
+    let resume = resume.filter(|r| r.fits(tr));
     let x0 = resume.map_or(x0, |r| &r.x[..]);
     let failed = |why: String| {
         tracing::error!("{why}");

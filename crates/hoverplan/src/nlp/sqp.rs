@@ -33,9 +33,10 @@ pub enum SolverStatus {
     Timeout,
 }
 
-/// Where an SQP run stood when its deadline passed (or its iteration limit): the iterate, trust-region radius, penalty
-/// and defect multipliers (the Hessian's weights). [`solve_resumed`] continues from it, so a
-/// solve split over several short budgets takes the path one long solve would.
+/// Where an SQP run stood when its deadline passed (or its iteration limit): the iterate,
+/// trust-region radius, penalty and defect multipliers (the Hessian's weights).
+/// [`solve_resumed`] continues from it, so a solve split over several short budgets takes the
+/// path one long solve would.
 #[derive(Debug, Clone)]
 pub struct SqpState {
     /// The current iterate (not necessarily feasible).
@@ -43,6 +44,13 @@ pub struct SqpState {
     radius: f64,
     rho: f64,
     lambda: Vec<f64>,
+}
+
+impl SqpState {
+    /// Is this a state of `tr`'s problem size (its variables and defect multipliers)?
+    pub fn fits(&self, tr: &Transcription) -> bool {
+        self.x.len() == tr.dim() && self.lambda.len() == 10 * tr.n
+    }
 }
 
 /// The solver's outcome.
@@ -215,9 +223,11 @@ pub fn solve_until(
     run(tr, start, set, qp_solver, deadline)
 }
 
-/// [`solve_until`] continued from where an earlier run on the same transcription timed out
-/// (its report's `resume`). A state of another size (another problem) starts afresh from its
-/// iterate.
+/// [`solve_until`] continued from where an earlier run on the same transcription stopped (its
+/// report's `resume`).
+///
+/// # Panics
+/// If `from` is of another problem size (see [`SqpState::fits`]).
 pub fn solve_resumed(
     tr: &Transcription,
     from: &SqpState,
@@ -225,9 +235,7 @@ pub fn solve_resumed(
     qp_solver: &mut dyn QpSolver,
     deadline: Option<Instant>,
 ) -> SolveReport {
-    if from.lambda.len() != 10 * tr.n {
-        return solve_until(tr, &from.x, set, qp_solver, deadline);
-    }
+    assert!(from.fits(tr), "an SQP state of another problem size cannot be resumed");
     run(tr, from.clone(), set, qp_solver, deadline)
 }
 

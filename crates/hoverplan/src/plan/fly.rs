@@ -211,7 +211,7 @@ pub fn fly(scenario: &Scenario, seed: u64, opt: &FlyOptions) -> Flight {
     flight
 }
 
-/// Where a replan that ran out of its budget stopped: the next replan continues from there when
+/// Where a replan that was cut short stopped: the next replan continues from there when
 /// it poses the same problem (the vehicle held its hover, so the start and sub-goal are
 /// unchanged), so a budget too short for one whole solve still converges over several.
 struct Resume {
@@ -234,7 +234,7 @@ impl Resume {
 const RESUME_DRIFT: f64 = 0.05;
 
 /// One short-horizon solve from `y` to the hover `yf`, warm-started from `resume` (the last
-/// iterate of a timed-out solve of this same problem) or else the held plan. Returns its
+/// state of a cut-short solve of nearly this problem) or else the held plan. Returns its
 /// commands if it converged, or ran out of budget at a point whose 1 ms rollout still verifies
 /// (the solver's feasible iterate of lowest J, else its last), else why not; with the SQP
 /// iterations, and the state to resume from when it was cut short.
@@ -270,7 +270,6 @@ fn replan(
     };
     states[0] = *y;
     let (tr, x0) = transcription_of(set, &scenario.env, h, *y, *yf, &controls, states, refined);
-    let resume = resume.filter(|r| r.x.len() == x0.len());
     let deadline = Instant::now() + Duration::from_secs_f64(opt.replan_budget);
     let mut solver = set.solver.clone();
     if let Some(k) = opt.replan_iterations {
