@@ -17,8 +17,30 @@ pub type Control = [f64; NU];
 
 /// `f(y, u)` of eq. 1 (attitude sign corrected).
 pub fn derivative(p: &VehicleParams, y: &State, u: &Control) -> State {
-    let (st, ct) = y[6].sin_cos();
-    let (sp, cp) = y[7].sin_cos();
+    derivative_at(p, y, u, &Attitude::of(y))
+}
+
+/// sin and cos of pitch and roll: the only transcendental part of eq. 1, shared by f and its
+/// linearization at the same state.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Attitude {
+    pub st: f64,
+    pub ct: f64,
+    pub sp: f64,
+    pub cp: f64,
+}
+
+impl Attitude {
+    pub(crate) fn of(y: &State) -> Self {
+        let (st, ct) = y[6].sin_cos();
+        let (sp, cp) = y[7].sin_cos();
+        Attitude { st, ct, sp, cp }
+    }
+}
+
+/// [`derivative`] with the attitude's sines and cosines given.
+pub(crate) fn derivative_at(p: &VehicleParams, y: &State, u: &Control, a: &Attitude) -> State {
+    let Attitude { st, ct, sp, cp } = *a;
     let t = y[9];
     let m = p.mass;
     [

@@ -5,7 +5,7 @@
 //! difference and not the continuous variational equation integrated separately), so they are the
 //! exact derivatives of the numbers the NLP sees.
 
-use super::dynamics::{derivative, Control, State, NU, NY};
+use super::dynamics::{derivative_at, Attitude, Control, State, NU, NY};
 use super::VehicleParams;
 
 /// Jacobian of a state with respect to the interval's initial state (`dy`, 10×10) and its
@@ -64,9 +64,8 @@ struct Tangent {
 }
 
 impl Tangent {
-    fn at(p: &VehicleParams, y: &State) -> Self {
-        let (st, ct) = y[6].sin_cos();
-        let (sp, cp) = y[7].sin_cos();
+    fn at(p: &VehicleParams, y: &State, a: &Attitude) -> Self {
+        let Attitude { st, ct, sp, cp } = *a;
         Tangent {
             st,
             ct,
@@ -299,18 +298,24 @@ fn rk4_combine(y: &State, h: f64, k: [&State; 4]) -> State {
 struct Stages {
     at: [State; 4],
     k: [State; 4],
+    /// The attitude's sines and cosines at each stage state, for the linearizations.
+    att: [Attitude; 4],
 }
 
 impl Stages {
     fn of(p: &VehicleParams, y: &State, u: &Control, h: f64) -> Self {
-        let k1 = derivative(p, y, u);
+        let a1 = Attitude::of(y);
+        let k1 = derivative_at(p, y, u, &a1);
         let y2 = axpy(y, 0.5 * h, &k1);
-        let k2 = derivative(p, &y2, u);
+        let a2 = Attitude::of(&y2);
+        let k2 = derivative_at(p, &y2, u, &a2);
         let y3 = axpy(y, 0.5 * h, &k2);
-        let k3 = derivative(p, &y3, u);
+        let a3 = Attitude::of(&y3);
+        let k3 = derivative_at(p, &y3, u, &a3);
         let y4 = axpy(y, h, &k3);
-        let k4 = derivative(p, &y4, u);
-        Stages { at: [*y, y2, y3, y4], k: [k1, k2, k3, k4] }
+        let a4 = Attitude::of(&y4);
+        let k4 = derivative_at(p, &y4, u, &a4);
+        Stages { at: [*y, y2, y3, y4], k: [k1, k2, k3, k4], att: [a1, a2, a3, a4] }
     }
 
     /// The state after the step.
@@ -320,7 +325,7 @@ impl Stages {
 
     /// The linearization of eq. 1 at each stage state.
     fn tangents(&self, p: &VehicleParams) -> [Tangent; 4] {
-        self.at.each_ref().map(|y| Tangent::at(p, y))
+        std::array::from_fn(|i| Tangent::at(p, &self.at[i], &self.att[i]))
     }
 }
 
@@ -405,7 +410,7 @@ pub fn rk4_interval(p: &VehicleParams, y0: &State, u: &Control, h: f64, substeps
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::{derivative_jacobians, hover_control, hover_state};
+    use crate::model::{derivative, derivative_jacobians, hover_control, hover_state};
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
 
