@@ -178,6 +178,17 @@ impl Environment {
         out
     }
 
+    /// Is some triangle within `max_dist` of segment `ab`? Stops at the first one found.
+    pub fn segment_within(&self, a: Vec3, b: Vec3, max_dist: f64) -> bool {
+        let mut bound = max_dist;
+        let mut hit = false;
+        self.traverse_near_segment(a, b, &mut bound, |tri, _, bound| {
+            hit = super::geometry::segment_triangle(a, b, tri).0 <= *bound;
+            hit
+        });
+        hit
+    }
+
     /// The deepest crossing of segment `ab` through the mesh: the largest
     /// [`crossing_depth`](super::geometry::crossing_depth) over the triangles it crosses, with
     /// its gradient and the triangle's index; `None` when it crosses none.

@@ -170,6 +170,12 @@ pub struct Transcription<'a> {
     pub guide_spans: Vec<(usize, usize)>,
     /// Screening margin beyond the required distance, m.
     pub screen: f64,
+    /// Flown mode: sub-step chords tested together before each is gathered alone. A group
+    /// whose enclosing capsule (the segment from its first to its last sub-step point, widened
+    /// by the farthest point between) keeps clear of the reach has no candidate triangle on any
+    /// of its chords, so one query replaces several. Exact: the rows do not depend on it (0 or
+    /// 1 turns it off).
+    pub chord_group: usize,
     /// Past this instant, evaluations skip the remaining collision queries and say so
     /// ([`Evaluation::incomplete`]), so that a time limit is not overrun by a whole evaluation.
     pub deadline: Option<std::time::Instant>,
@@ -439,6 +445,27 @@ impl Transcription<'_> {
             .collect()
     }
 
+    /// Per sub-step chord of an interval's `states`: is it certainly farther than `reach` from
+    /// the mesh? Decided per group of [`Transcription::chord_group`] chords.
+    fn clear_chords(&self, states: &[State], reach: f64) -> Vec<bool> {
+        let chords = states.len().saturating_sub(1);
+        let mut clear = vec![false; chords];
+        if self.chord_group < 2 {
+            return clear;
+        }
+        for k0 in (0..chords).step_by(self.chord_group) {
+            let k1 = (k0 + self.chord_group).min(chords);
+            let (a, b) = (position(&states[k0]), position(&states[k1]));
+            // Every chord of the group lies in the convex hull of its points, all within r of ab.
+            let r = (k0 + 1..k1).map(|j| distance_to_segment(position(&states[j]), a, b)).fold(0.0, f64::max);
+            let margin = 1e-9 * (1.0 + reach + r);
+            if !self.env.segment_within(a, b, reach + r + margin) {
+                clear[k0..k1].fill(true);
+            }
+        }
+        clear
+    }
+
     /// Evaluates cost, defects and collision constraints; with `derivs`, their derivatives too.
     /// Intervals are processed in parallel and gathered in order: the result does not depend on
     /// the thread count.
@@ -482,6 +509,10 @@ impl Transcription<'_> {
                 }
             };
             let yi = self.state(x, i);
+            let clear = match self.mode {
+                CollisionMode::Flown => self.clear_chords(&states, reach),
+                CollisionMode::Paper => Vec::new(),
+            };
             // Candidate pieces (key, ka, kb, value, ∂/∂a, ∂/∂b). Paper mode: one per interval,
             // on the segment-mesh distance, as in the paper. Flown mode: one per nearby
             // triangle, on the sub-step chord closest to it (the minimum over chords of a
@@ -507,6 +538,9 @@ impl Transcription<'_> {
                         }
                     }
                     CollisionMode::Flown => {
+                        if kb != GAP && clear[ka] {
+                            continue;
+                        }
                         let near = self.env.segment_triangles_near_nearest_from(a, b, reach, KINK_BAND, hint);
                         hint = near.first().map(|f| f.0).or(hint);
                         let in_contact = near.first().is_some_and(|f| f.1.distance == 0.0);

@@ -229,6 +229,7 @@ pub(crate) fn transcription_of<'a>(
         gap_rows: false,
         guide_spans: crate::nlp::transcription::guide_spans(guide, &knots),
         screen: set.solver.screen_margin,
+        chord_group: 8,
         deadline: None,
     };
     let x0 = tr.pack(controls, &states);

@@ -287,6 +287,49 @@ fn digest(p: &hoverplan::plan::Plan) -> u64 {
     h
 }
 
+/// A collision row's interval, key, chord, value and gradient, as bits.
+type RowBits = (usize, u64, usize, u64, Vec<(usize, u64)>);
+
+/// Chords tested in groups (`chord_group`) give exactly the evaluation of chords tested one by
+/// one: the same rows with the same values and gradients, violations and slack, at the guess
+/// and off it, with and without derivatives (the screened reach is larger with them), on every
+/// built-in world.
+#[test]
+fn grouped_chord_tests_change_no_evaluation() {
+    for name in builtin::NAMES {
+        let s = Scenario::resolve(name).unwrap();
+        let (_, r) = find_path(&s, 1);
+        let (mut tr, x0) = transcription(&s, &r.unwrap().refined);
+        assert!(tr.chord_group > 1, "grouping is the default");
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let off: Vec<f64> = x0.iter().map(|v| v + rng.random_range(-0.3..0.3)).collect();
+        let mut rows = 0;
+        for x in [&x0, &off] {
+            for derivs in [false, true] {
+                tr.chord_group = 8;
+                let grouped = tr.evaluate(x, derivs);
+                tr.chord_group = 0;
+                let single = tr.evaluate(x, derivs);
+                let key = |e: &hoverplan::nlp::Evaluation| -> Vec<RowBits> {
+                    e.collisions
+                        .iter()
+                        .map(|r| {
+                            let g = r.grad.iter().map(|&(c, v)| (c, v.to_bits())).collect();
+                            (r.interval, r.key, r.chord, r.value.to_bits(), g)
+                        })
+                        .collect()
+                };
+                assert_eq!(key(&grouped), key(&single), "{name}, derivs {derivs}");
+                assert_eq!(grouped.l1_violation.to_bits(), single.l1_violation.to_bits(), "{name}");
+                assert_eq!(grouped.max_collision.to_bits(), single.max_collision.to_bits(), "{name}");
+                assert_eq!(grouped.min_slack.to_bits(), single.min_slack.to_bits(), "{name}");
+                rows += single.collisions.len();
+            }
+        }
+        assert!(rows > 0, "{name}: the comparison needs collision rows");
+    }
+}
+
 /// A change to any of these is a change to the planner's output: make it deliberately and update
 /// the digests (print them with `-- --nocapture`).
 #[test]

@@ -70,6 +70,20 @@ proptest! {
         }
     }
 
+    /// The existence query answers whether the full gather within the same distance is empty.
+    #[test]
+    fn segment_within_says_whether_any_triangle_is_that_near(
+        a in prop::array::uniform3(-2.0..42.0f64),
+        b in prop::array::uniform3(-4.0..10.0f64),
+        reach in 0.0..3.0f64,
+    ) {
+        static CAVE: std::sync::OnceLock<Scenario> = std::sync::OnceLock::new();
+        let s = CAVE.get_or_init(|| Scenario::resolve("cave").unwrap());
+        let (a, b) = (Vec3::from(a), Vec3::new(a[0] + b[0] * 0.3, b[1], b[2] * 0.5));
+        let any = !s.env.segment_triangles_within(a, b, reach).is_empty();
+        prop_assert_eq!(s.env.segment_within(a, b, reach), any);
+    }
+
     /// Algorithm 1 on a collision-free chord of SIMPLE keeps every refined segment at least
     /// d_min from the mesh and ends where the pre-path ends.
     #[test]
