@@ -156,6 +156,12 @@ impl Progress {
 /// poorer local minimum). ½ lost MAZE seed 38.
 const GROW_RATIO: f64 = 0.35;
 
+/// A trust-region radius (scaled units) at or below which the region counts as collapsed.
+const COLLAPSED_RADIUS: f64 = 1e-5;
+/// Iterations with a collapsed trust region, while infeasible beyond the acceptable level,
+/// after which the solve stops as `Infeasible`.
+const COLLAPSED_ITERATIONS: usize = 3;
+
 /// Iterations over which the objective's relative decrease is measured for the acceptable
 /// termination.
 const ACCEPTABLE_WINDOW: usize = 5;
@@ -329,6 +335,17 @@ fn run(
         }
         if pr.last_step <= set.tol_step {
             return pr.finish(if feasible { SolverStatus::Converged } else { SolverStatus::Infeasible }, x, it, &ev);
+        }
+        // Stuck far from feasible: the trust region has collapsed for several iterations while a
+        // constraint is still violated beyond the acceptable level. The remaining iterations
+        // would only creep; the planner's next attempt (another guess, gap rows) is the way out.
+        let collapsed = |r: f64| r <= COLLAPSED_RADIUS;
+        if collapsed(radius)
+            && ev.max_violation > set.acceptable_violation
+            && pr.history.len() >= COLLAPSED_ITERATIONS
+            && pr.history[pr.history.len() - COLLAPSED_ITERATIONS..].iter().all(|h| collapsed(h.radius))
+        {
+            return pr.finish(SolverStatus::Infeasible, x, it, &ev);
         }
         // Merit φ = J + ρ_m (Σ|h| + Σ c⁺) with ρ_m just above this QP's multipliers (the exact
         // penalty threshold). A ρ_m far above it would make every step pay for the defects'

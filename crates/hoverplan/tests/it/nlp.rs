@@ -330,6 +330,26 @@ fn grouped_chord_tests_change_no_evaluation() {
     }
 }
 
+/// MAZE seed 72 from the paper's guess gets stuck: a chord stays deep in a wall while the trust
+/// region collapses. The SQP stops there as infeasible after three iterations at a collapsed
+/// radius instead of creeping on to its iteration limit, and the planner's fallback guess
+/// plans the seed.
+#[test]
+fn a_collapsed_trust_region_far_from_feasible_ends_the_attempt() {
+    let s = Scenario::resolve("maze").unwrap();
+    let (_, r) = find_path(&s, 72);
+    let (tr, x0) = transcription(&s, &r.unwrap().refined);
+    let rep = solve(&tr, &x0, &s.settings.solver, &mut ClarabelQp);
+    assert_eq!(rep.status, SolverStatus::Infeasible);
+    assert!(rep.max_violation > s.settings.solver.acceptable_violation, "{}", rep.max_violation);
+    assert!(rep.iterations < s.settings.solver.max_iterations);
+    let last: Vec<f64> = rep.history.iter().rev().take(3).map(|h| h.radius).collect();
+    assert!(last.len() == 3 && last.iter().all(|&r| r <= 1e-5), "{last:?}");
+    let p = plan(&s, 72);
+    assert_eq!(p.status, PlanStatus::Success, "{:?}", p.message);
+    assert!(p.solver.attempts.len() > 1);
+}
+
 /// A change to any of these is a change to the planner's output: make it deliberately and update
 /// the digests (print them with `-- --nocapture`).
 #[test]
