@@ -157,33 +157,21 @@ fn reverse_step(
     // y' = y + dt/6 (k1 + 2 k2 + 2 k3 + k4), with y2 = y + dt/2 k1, y3 = y + dt/2 k2,
     // y4 = y + dt k3 and k_j = f(y_j, u).
     let mut bar_y = *w;
-    let mut bar_k1: State = std::array::from_fn(|i| dt / 6.0 * w[i]);
-    let mut bar_k2: State = std::array::from_fn(|i| dt / 3.0 * w[i]);
-    let mut bar_k3: State = std::array::from_fn(|i| dt / 3.0 * w[i]);
-    let bar_k4: State = std::array::from_fn(|i| dt / 6.0 * w[i]);
-    slope(3, &bar_k4);
-    let mut bar_y4 = [0.0; NY];
-    lin[3].apply_transpose(&bar_k4, &mut bar_y4, du);
-    for i in 0..NY {
-        bar_y[i] += bar_y4[i];
-        bar_k3[i] += dt * bar_y4[i];
+    let weight = [dt / 6.0, dt / 3.0, dt / 3.0, dt / 6.0];
+    let mut bar_k: [State; 4] = std::array::from_fn(|s| std::array::from_fn(|i| weight[s] * w[i]));
+    // Stage s starts at y + offset[s] k_{s−1}.
+    let offset = [0.0, 0.5 * dt, 0.5 * dt, dt];
+    for s in (1..4).rev() {
+        slope(s, &bar_k[s]);
+        let mut bar_ys = [0.0; NY];
+        lin[s].apply_transpose(&bar_k[s], &mut bar_ys, du);
+        for i in 0..NY {
+            bar_y[i] += bar_ys[i];
+            bar_k[s - 1][i] += offset[s] * bar_ys[i];
+        }
     }
-    slope(2, &bar_k3);
-    let mut bar_y3 = [0.0; NY];
-    lin[2].apply_transpose(&bar_k3, &mut bar_y3, du);
-    for i in 0..NY {
-        bar_y[i] += bar_y3[i];
-        bar_k2[i] += 0.5 * dt * bar_y3[i];
-    }
-    slope(1, &bar_k2);
-    let mut bar_y2 = [0.0; NY];
-    lin[1].apply_transpose(&bar_k2, &mut bar_y2, du);
-    for i in 0..NY {
-        bar_y[i] += bar_y2[i];
-        bar_k1[i] += 0.5 * dt * bar_y2[i];
-    }
-    slope(0, &bar_k1);
-    lin[0].apply_transpose(&bar_k1, &mut bar_y, du);
+    slope(0, &bar_k[0]);
+    lin[0].apply_transpose(&bar_k[0], &mut bar_y, du);
     bar_y
 }
 
