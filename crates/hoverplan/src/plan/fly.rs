@@ -275,10 +275,10 @@ fn replan(
     if let Some(k) = opt.replan_iterations {
         solver.max_iterations = k.max(1);
     }
-    let rep = solve_configured_from(&tr, &x0, resume, &solver, Some(deadline));
+    let mut rep = solve_configured_from(&tr, &x0, resume, &solver, Some(deadline));
     let cut_short = rep.status == SolverStatus::Timeout
         || (rep.status == SolverStatus::MaxIterations && opt.replan_iterations.is_some());
-    let last = if cut_short { rep.resume.clone() } else { None };
+    let last = if cut_short { rep.resume.take() } else { None };
     // Cut short, the solver returns its feasible iterate of lowest J if it met one, else its
     // last: not optimal, but commands whose 1 ms rollout the verification below accepts only if
     // they keep d_min and end in the sub-goal hover, like any other plan's.
