@@ -59,8 +59,7 @@ pub(crate) fn derivative_at(p: &VehicleParams, y: &State, u: &Control, a: &Attit
 
 /// The Jacobians ∂f/∂y (10×10, row-major) and ∂f/∂u (10×3) at (y, u).
 pub fn derivative_jacobians(p: &VehicleParams, y: &State) -> ([[f64; NY]; NY], [[f64; NU]; NY]) {
-    let (st, ct) = y[6].sin_cos();
-    let (sp, cp) = y[7].sin_cos();
+    let Attitude { st, ct, sp, cp } = Attitude::of(y);
     let t = y[9];
     let m = p.mass;
     let mut a = [[0.0; NY]; NY];
