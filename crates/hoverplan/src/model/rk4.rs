@@ -220,6 +220,24 @@ pub fn rk4_curvature(
     substeps: usize,
     lambda: &State,
 ) -> [[f64; 6]; 6] {
+    rk4_curvature_along(p, y0, u, h, substeps, lambda, &[])
+}
+
+/// [`rk4_curvature`] of λᵀΦ + Σ_k w_kᵀ p_k: the end state weighted by `lambda` and, besides,
+/// the position p_k of every sub-step state k = 0..=substeps weighted by `along[k]` (missing
+/// entries count as zero). The collision constraints on the sub-step chords are functions of
+/// those positions, so this is their rollout's curvature, weighted by their multipliers and
+/// gradients: the same single reverse sweep, each sub-step's weight joining the adjoint where
+/// the sweep passes its state.
+pub fn rk4_curvature_along(
+    p: &VehicleParams,
+    y0: &State,
+    u: &Control,
+    h: f64,
+    substeps: usize,
+    lambda: &State,
+    along: &[[f64; 3]],
+) -> [[f64; 6]; 6] {
     let k = substeps.max(1);
     let dt = h / k as f64;
     let (c_att, c_thr) = (dt / p.tau_att, dt / p.tau_thr);
@@ -236,8 +254,16 @@ pub fn rk4_curvature(
     }
     let mut hess = [[0.0; 6]; 6];
     let mut w = *lambda;
+    let join = |w: &mut State, j: usize| {
+        if let Some(a) = along.get(j) {
+            for r in 0..3 {
+                w[r] += a[r];
+            }
+        }
+    };
+    join(&mut w, k);
     let mut du = [0.0; NU];
-    for (lin, sa, sth) in lins.iter().rev() {
+    for (j, (lin, sa, sth)) in lins.iter().enumerate().rev() {
         let curve = |s: usize, bar_k: &State, hess: &mut [[f64; 6]; 6]| {
             let Tangent { st, ct, sp, cp, t, inv_m, .. } = lin[s];
             let (w3, w4, w5) = (bar_k[3] * inv_m, bar_k[4] * inv_m, bar_k[5] * inv_m);
@@ -268,6 +294,7 @@ pub fn rk4_curvature(
         // The reverse sweep of `rk4_adjoint`, each slope's adjoint also weighting its stage's
         // curvature.
         w = reverse_step(lin, dt, &w, &mut du, |s, bar_k| curve(s, bar_k, &mut hess));
+        join(&mut w, j);
     }
     hess
 }
@@ -462,6 +489,61 @@ mod tests {
                     assert!((ex - fd).abs() <= 1e-6 * fd.abs().max(1.0), "H[{r}][{c}] = {ex}, differences give {fd}");
                 }
             }
+        }
+    }
+
+    #[test]
+    fn the_curvature_along_the_sub_steps_matches_differences_of_the_sensitivities() {
+        // λᵀ y_K + Σ_k w_kᵀ p_k, its gradient from the sub-step sensitivities of `rk4_interval`.
+        let p = VehicleParams::default();
+        let mut rng = ChaCha8Rng::seed_from_u64(12);
+        let (h, k) = (1.3, 7);
+        for _ in 0..10 {
+            let y = random_state(&mut rng, &p);
+            let u = random_control(&mut rng, &p);
+            let lambda: State = std::array::from_fn(|_| rng.random_range(-1.0..1.0));
+            let along: Vec<[f64; 3]> = (0..=k).map(|_| std::array::from_fn(|_| rng.random_range(-1.0..1.0))).collect();
+            let hess = rk4_curvature_along(&p, &y, &u, h, k, &lambda, &along);
+            let grad = |z: &[f64; NY + NU]| {
+                let yy: State = std::array::from_fn(|i| z[i]);
+                let uu: Control = std::array::from_fn(|i| z[NY + i]);
+                let jacs = rk4_interval(&p, &yy, &uu, h, k).jacobians;
+                let mut g = [0.0; NY + NU];
+                for (j, jac) in jacs.iter().enumerate() {
+                    for r in 0..NY {
+                        let w = if j == k { lambda[r] } else { 0.0 } + if r < 3 { along[j][r] } else { 0.0 };
+                        for c in 0..NY {
+                            g[c] += w * jac.dy[r][c];
+                        }
+                        for c in 0..NU {
+                            g[NY + c] += w * jac.du[r][c];
+                        }
+                    }
+                }
+                g
+            };
+            let z: [f64; NY + NU] = std::array::from_fn(|i| if i < NY { y[i] } else { u[i - NY] });
+            let mut nonzero = 0;
+            for c in 0..NY + NU {
+                let eps = 1e-5 * (1.0 + z[c].abs());
+                let (mut zp, mut zm) = (z, z);
+                zp[c] += eps;
+                zm[c] -= eps;
+                let (gp, gm) = (grad(&zp), grad(&zm));
+                for r in 0..NY + NU {
+                    let fd = (gp[r] - gm[r]) / (2.0 * eps);
+                    let ex = match (CURVED.iter().position(|&v| v == r), CURVED.iter().position(|&v| v == c)) {
+                        (Some(a), Some(b)) => hess[a][b],
+                        _ => 0.0,
+                    };
+                    assert!((ex - fd).abs() <= 1e-6 * fd.abs().max(1.0), "H[{r}][{c}] = {ex}, differences give {fd}");
+                    nonzero += usize::from(ex.abs() > 1e-3);
+                }
+            }
+            assert!(nonzero > 10, "only {nonzero} entries of the curvature are material");
+            // The sub-step weights matter: without them the curvature differs.
+            let end_only = rk4_curvature(&p, &y, &u, h, k, &lambda);
+            assert!(end_only.iter().flatten().zip(hess.iter().flatten()).any(|(a, b)| (a - b).abs() > 1e-3));
         }
     }
 

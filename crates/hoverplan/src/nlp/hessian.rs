@@ -5,11 +5,21 @@
 //! its Hessian is the sum of the blocks ∇²_z(λ_iᵀ Φ). Each block is exact, from the RK4 map's
 //! second-order adjoint ([`rk4_curvature`]: nonzero only over θ, φ, T and their commands, one
 //! forward and one reverse sweep), and projected onto the positive semidefinite cone by a Jacobi
-//! eigendecomposition so every QP stays convex. The collision constraints' curvature is left
-//! out: they are only piecewise smooth.
+//! eigendecomposition so every QP stays convex.
+//!
+//! A collision row constrains a chord between two sub-step states of its interval's rollout, so
+//! its curvature has two parts: the rollout's (smooth: the sub-step positions are curved in the
+//! commands and the attitude exactly as the end state is) and the clearance's own, in the chord's
+//! end points (only piecewise smooth: it jumps between triangles, edges and end points). The
+//! first joins the block through the same reverse sweep, each row's multiplier times its
+//! gradient in the sub-step positions weighting the sweep where it passes them
+//! ([`rollout_weights`]); the second is left out. Without the first, a step sliding along a wall
+//! under a tilt and thrust change bends the flown chords into it by the cross term the QP did
+//! not model, the full step fails, and the iterates creep.
 
+use super::transcription::CollisionRow;
 use super::transcription::Transcription;
-use crate::model::{rk4_curvature, CURVED, NU, NY};
+use crate::model::{rk4_curvature_along, CURVED, NU, NY};
 
 const NZ: usize = NY + NU;
 type Block = [[f64; NZ]; NZ];
@@ -83,15 +93,23 @@ fn psd_part(mut a: Block) -> Block {
 /// symmetrized; with `psd`, each block's positive semidefinite part. `parallel` lets the
 /// intervals run on rayon's pool (see [`Transcription::map_intervals`]); without it they run in
 /// order on the calling thread.
-fn dynamics_blocks(tr: &Transcription, x: &[f64], lambda: &[f64], psd: bool, parallel: bool) -> Vec<Block> {
+fn dynamics_blocks(
+    tr: &Transcription,
+    x: &[f64],
+    lambda: &[f64],
+    along: &[Vec<[f64; 3]>],
+    psd: bool,
+    parallel: bool,
+) -> Vec<Block> {
     let block = |i: usize| {
         let l = &lambda[10 * (i - 1)..10 * i];
-        if l.iter().all(|v| *v == 0.0) {
+        let a = along.get(i - 1).map_or(&[][..], |a| &a[..]);
+        if l.iter().all(|v| *v == 0.0) && a.is_empty() {
             return [[0.0; NZ]; NZ];
         }
         let (y, u) = (tr.state(x, i - 1), tr.control(x, i));
         let l: [f64; NY] = std::array::from_fn(|k| l[k]);
-        let curved = rk4_curvature(tr.params, &y, &u, tr.h, tr.substeps, &l);
+        let curved = rk4_curvature_along(tr.params, &y, &u, tr.h, tr.substeps, &l, a);
         let mut h = [[0.0; NZ]; NZ];
         for (a, &p) in CURVED.iter().enumerate() {
             for (b, &q) in CURVED.iter().enumerate() {
@@ -122,10 +140,40 @@ fn block_entries(tr: &Transcription, i: usize) -> impl Iterator<Item = (usize, u
     })
 }
 
-/// The dynamics' curvature blocks at x with defect multipliers `lambda` (10 per interval), made
+/// The collision rows' multipliers `mu` carried to the sub-step positions the rows constrain:
+/// per interval, Σ_r μ_r ∂c_r/∂p_k for every sub-step state k (an empty list for an interval
+/// without a weighted row). A row is c(p_k, p_k+1) ≤ 0 on a chord of the rollout, so its share of
+/// the Lagrangian's curvature is μ ∂c/∂p · ∇²p, the rollout's curvature along these weights,
+/// plus c's own curvature in p, which is left out (it is only piecewise smooth).
+pub(crate) fn rollout_weights(tr: &Transcription, rows: &[CollisionRow], mu: &[f64]) -> Vec<Vec<[f64; 3]>> {
+    let mut along: Vec<Vec<[f64; 3]>> = vec![Vec::new(); tr.n];
+    for (row, &m) in rows.iter().zip(mu) {
+        if m <= 0.0 || row.through_rollout.is_empty() {
+            continue;
+        }
+        let a = &mut along[row.interval - 1];
+        for &(k, g) in &row.through_rollout {
+            if a.len() <= k {
+                a.resize(k + 1, [0.0; 3]);
+            }
+            for r in 0..3 {
+                a[k][r] += m * g[r];
+            }
+        }
+    }
+    along
+}
+
+/// The dynamics' curvature blocks at x with defect multipliers `lambda` (10 per interval) and
+/// the collision rows' weights `along` on the sub-step positions ([`rollout_weights`]), made
 /// positive semidefinite, as upper-triangle triplets in x's columns (zeros left out).
-pub(crate) fn dynamics_curvature(tr: &Transcription, x: &[f64], lambda: &[f64]) -> Vec<(usize, usize, f64)> {
-    let blocks = dynamics_blocks(tr, x, lambda, true, true);
+pub(crate) fn dynamics_curvature(
+    tr: &Transcription,
+    x: &[f64],
+    lambda: &[f64],
+    along: &[Vec<[f64; 3]>],
+) -> Vec<(usize, usize, f64)> {
+    let blocks = dynamics_blocks(tr, x, lambda, along, true, true);
     (1..=tr.n)
         .flat_map(|i| {
             let b = &blocks[i - 1];
@@ -149,7 +197,7 @@ pub(crate) fn lagrangian_hessian(
     sigma: f64,
     lambda: &[f64],
 ) -> Vec<(usize, usize, f64)> {
-    let blocks = dynamics_blocks(tr, x, lambda, false, false);
+    let blocks = dynamics_blocks(tr, x, lambda, &[], false, false);
     // ∇²J is diagonal, on the u columns (`cost_hessian`).
     let mut cost = vec![0.0; tr.dim()];
     for (r, _, v) in tr.cost_hessian() {

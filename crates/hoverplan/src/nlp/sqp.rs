@@ -1,11 +1,12 @@
 //! Our SQP solver: each iteration linearizes the defects and the screened collision constraints
 //! and solves an elastic convex QP (ℓ1 slacks with an exact penalty keep every QP feasible, so a
 //! collision is pushed out rather than reported as a QP failure); an ℓ1 merit line search
-//! globalizes. Hessian: the exact cost Hessian, the dynamics' curvature per interval made
-//! positive semidefinite (see `hessian`), and a small proximal term; the collision constraints'
-//! curvature is left out (they are only piecewise smooth).
+//! globalizes. Hessian: the exact cost Hessian, the curvature of each interval's rollout (weighted
+//! by the defect multipliers at its end and by the collision rows' multipliers along its sub-step
+//! positions) made positive semidefinite (see `hessian`), and a small proximal term; the
+//! clearance's own curvature is left out (it is only piecewise smooth).
 
-use super::hessian::{dynamics_curvature, quad_form};
+use super::hessian::{dynamics_curvature, quad_form, rollout_weights};
 use super::qp::{Qp, QpSolver};
 use super::soc;
 use super::transcription::{Evaluation, Transcription};
@@ -34,7 +35,7 @@ pub enum SolverStatus {
 }
 
 /// Where an SQP run stood when its deadline passed (or its iteration limit): the iterate,
-/// trust-region radius, penalty and defect multipliers (the Hessian's weights).
+/// trust-region radius, penalty, defect multipliers and collision weights (the Hessian's).
 /// [`solve_resumed`] continues from it, so a solve split over several short budgets takes the
 /// path one long solve would.
 #[derive(Debug, Clone)]
@@ -44,12 +45,14 @@ pub struct SqpState {
     radius: f64,
     rho: f64,
     lambda: Vec<f64>,
+    /// The collision rows' multipliers on the sub-step positions (`hessian::rollout_weights`).
+    along: Vec<Vec<[f64; 3]>>,
 }
 
 impl SqpState {
     /// Is this a state of `tr`'s problem size (its variables and defect multipliers)?
     pub fn fits(&self, tr: &Transcription) -> bool {
-        self.x.len() == tr.dim() && self.lambda.len() == 10 * tr.n
+        self.x.len() == tr.dim() && self.lambda.len() == 10 * tr.n && self.along.len() == tr.n
     }
 }
 
@@ -235,7 +238,13 @@ pub fn solve_until(
     qp_solver: &mut dyn QpSolver,
     deadline: Option<Instant>,
 ) -> SolveReport {
-    let start = SqpState { x: x0.to_vec(), radius: 1.0, rho: set.penalty, lambda: vec![0.0; 10 * tr.n] };
+    let start = SqpState {
+        x: x0.to_vec(),
+        radius: 1.0,
+        rho: set.penalty,
+        lambda: vec![0.0; 10 * tr.n],
+        along: vec![Vec::new(); tr.n],
+    };
     run(tr, start, set, qp_solver, deadline)
 }
 
@@ -265,7 +274,7 @@ fn run(
     let _span = tracing::info_span!("sqp", n = tr.n).entered();
     let n = tr.dim();
     let (lo, hi) = tr.bounds();
-    let SqpState { x, mut radius, mut rho, mut lambda } = start;
+    let SqpState { x, mut radius, mut rho, mut lambda, mut along } = start;
     let mut x: Vec<f64> = x.iter().zip(lo.iter().zip(&hi)).map(|(v, (l, h))| v.clamp(*l, *h)).collect();
     let cost_hess = tr.cost_hessian();
     let scales = tr.scales();
@@ -285,7 +294,7 @@ fn run(
             best = Some((x.clone(), ev.clone()));
         }
         if late() || ev.incomplete {
-            let resume = SqpState { x: x.clone(), radius, rho, lambda: lambda.clone() };
+            let resume = SqpState { x: x.clone(), radius, rho, lambda: lambda.clone(), along: along.clone() };
             let mut r = match best {
                 Some((bx, bev)) => pr.finish(SolverStatus::Timeout, bx, it, &bev),
                 None => {
@@ -302,7 +311,7 @@ fn run(
         }
         let t = Instant::now();
         let mut hess = cost_hess.clone();
-        hess.extend(dynamics_curvature(tr, &x, &lambda));
+        hess.extend(dynamics_curvature(tr, &x, &lambda, &along));
         hess.extend((0..n).map(|c| (c, c, set.regularization)));
         pr.hessian_s += t.elapsed().as_secs_f64();
         let mut qp = elastic_qp(&ev, &hess, &x, (&lo, &hi), (&scales, radius), rho);
@@ -441,11 +450,12 @@ fn run(
             rho = (10.0 * rho).min(1e6);
         }
         lambda.copy_from_slice(&sol.y_eq);
+        along = rollout_weights(tr, &ev.collisions, &sol.y_in[..mc]);
         ev = pr.evaluate(tr, &x, true);
     }
     let status =
         if acceptable(&ev, pr.stationarity, set) { SolverStatus::Acceptable } else { SolverStatus::MaxIterations };
-    let resume = SqpState { x: x.clone(), radius, rho, lambda };
+    let resume = SqpState { x: x.clone(), radius, rho, lambda, along };
     let mut r = pr.finish(status, x, set.max_iterations, &ev);
     r.resume = Some(resume);
     r

@@ -101,6 +101,10 @@ pub struct CollisionRow {
     pub key: u64,
     /// The sub-step chord (its first sub-step index) the row is on.
     pub chord: usize,
+    /// ∂c/∂p of each sub-step state position p the row depends on through the interval's
+    /// rollout, by sub-step index (flown mode, with derivatives): the weights that carry its
+    /// multiplier into the rollout's curvature (`hessian`). Empty where c depends on knots only.
+    pub through_rollout: Vec<(usize, [f64; 3])>,
 }
 
 /// Everything the SQP needs at one point.
@@ -569,12 +573,28 @@ impl Transcription<'_> {
                     slack = slack.min(-value);
                     if !derivs {
                         if value > 0.0 {
-                            rows.push(CollisionRow { value, grad: Vec::new(), interval: i, key, chord: ka });
+                            let through_rollout = Vec::new();
+                            rows.push(CollisionRow {
+                                value,
+                                grad: Vec::new(),
+                                interval: i,
+                                key,
+                                chord: ka,
+                                through_rollout,
+                            });
                         }
                         continue;
                     }
                     let grad = self.row_gradient(i, jacs.as_deref(), ka, kb, ga, gb);
-                    rows.push(CollisionRow { value, grad, interval: i, key, chord: ka });
+                    let through_rollout = match self.mode {
+                        CollisionMode::Paper => Vec::new(),
+                        CollisionMode::Flown => [(ka, ga), (kb, gb)]
+                            .into_iter()
+                            .filter(|&(k, _)| k != GAP)
+                            .map(|(k, g)| (k, [g[0], g[1], g[2]]))
+                            .collect(),
+                    };
+                    rows.push(CollisionRow { value, grad, interval: i, key, chord: ka, through_rollout });
                 }
             }
             // Violation sums over every piece, before near-duplicates leave the QP.

@@ -356,9 +356,9 @@ fn a_collapsed_trust_region_far_from_feasible_ends_the_attempt() {
 fn seed_one_plans_match_their_committed_digests() {
     let expected: [(&str, u64); 4] = [
         ("simple", 0xe525e94a2d06a2d5),
-        ("maze", 0xa38ae4ebf271b27f),
-        ("twostorey", 0xf29725d43e0c7685),
-        ("cave", 0xe5978c31be0c9696),
+        ("maze", 0xbf6d7210699cfb58),
+        ("twostorey", 0x8a85ac76c7cb6696),
+        ("cave", 0xaa75c8a869c4ed8f),
     ];
     let mut got = Vec::new();
     for (name, want) in expected {
@@ -456,20 +456,20 @@ fn a_seed_stuck_in_a_wall_in_paper_mode_plans_in_the_default_mode() {
 
 /// Some MAZE seeds stop with a knot across a wall from where its interval ended: each side's
 /// chords kept clear of the wall while the open defect between them tunnelled through it, and
-/// the line search found no way to close it (seed 74: not converged from both guesses). The
-/// fallback attempts with rows on the gap segments plan it to a verified flight. (Seeds 15, 58
-/// and 72 were such cases until the trust region grew at a ratio of 0.35; they now plan from
-/// the paper's guess.)
+/// the line search found no way to close it (seed 66: infeasible from both guesses, a defect of
+/// 1.04 m left open). The fallback attempts with rows on the gap segments plan it to a verified
+/// flight. (Seeds 15, 58, 72 and 74 were such cases in earlier versions of the solver; which
+/// seeds are changes with every change to its path.)
 #[test]
 fn a_knot_across_a_wall_from_its_interval_end_is_pulled_back() {
     let mut s = Scenario::resolve("maze").unwrap();
-    let p = plan(&s, 74);
+    let p = plan(&s, 66);
     assert_eq!(p.status, PlanStatus::Success, "{:?}", p.message);
     assert!(p.verification.as_ref().unwrap().min_clearance >= s.settings.d_min);
     assert!(p.solver.attempts.last().unwrap().gap_rows, "{:?}", p.solver.attempts);
     assert!(p.solver.attempts.iter().filter(|a| !a.gap_rows).all(|a| a.status != PlanStatus::Success));
     s.settings.solver.gap_fallback = false;
-    assert_ne!(plan(&s, 74).status, PlanStatus::Success, "without the gap rows the seed fails");
+    assert_ne!(plan(&s, 66).status, PlanStatus::Success, "without the gap rows the seed fails");
 }
 
 /// IPOPT (feature `ipopt`) on the same NLP: it must reach the SQP's optimum where both
