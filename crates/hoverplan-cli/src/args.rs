@@ -72,10 +72,12 @@ pub struct FlyArgs {
     /// Intervals flown between replans.
     #[arg(long, default_value_t = 2)]
     pub execute: usize,
-    /// Wall-clock budget per replan, s. A solve cut short by it still counts if its commands
-    /// verify, and the next replan resumes it when the vehicle held its hover.
-    #[arg(long, default_value_t = 0.5)]
-    pub time_limit: f64,
+    /// Wall-clock budget per replan, s, fixed. A solve cut short by it still counts if its
+    /// commands verify, and the next replan resumes it when the vehicle held its hover. Default:
+    /// adaptive, two SQP iterations at the flight's measured time per iteration, within 6 ms and
+    /// 0.5 s.
+    #[arg(long)]
+    pub time_limit: Option<f64>,
     /// SQP iterations per replan (default: the scenario's `solver.max_iterations`): the
     /// deterministic counterpart of --time-limit; a cut-short solve is handled the same way.
     #[arg(long)]

@@ -28,7 +28,10 @@ pub fn run(args: FlyArgs) -> anyhow::Result<ExitCode> {
             args.execute
         );
     }
-    for (name, v) in [("--interval", args.interval), ("--time-limit", args.time_limit)] {
+    for (name, v) in [("--interval", Some(args.interval)), ("--time-limit", args.time_limit)]
+        .into_iter()
+        .filter_map(|(name, v)| v.map(|v| (name, v)))
+    {
         if !(v.is_finite() && v > 0.0) {
             anyhow::bail!("{name} {v}: must be a positive number of seconds");
         }
@@ -49,9 +52,12 @@ pub fn run(args: FlyArgs) -> anyhow::Result<ExitCode> {
         horizon_steps: args.horizon,
         interval: args.interval,
         execute_steps: args.execute,
-        replan_budget: args.time_limit,
         replan_iterations: args.replan_iterations,
         ..FlyOptions::default()
+    };
+    let opt = match args.time_limit {
+        Some(t) => FlyOptions { replan_budget: t, budget_iterations: None, ..opt },
+        None => opt,
     };
     let flights =
         seeds.iter().map(|&seed| one(&args, &s, seed, &opt, load_s)).collect::<anyhow::Result<Vec<Summary>>>()?;

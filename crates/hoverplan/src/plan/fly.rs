@@ -14,6 +14,44 @@ use crate::verify::{self, END_POS_TOL, END_VEL_TOL};
 use serde::Serialize;
 use std::time::{Duration, Instant};
 
+/// The adaptive replan budget's floor, s (see [`FlyOptions::budget_iterations`]). Measured
+/// (`hoverplan fly <name> --seeds 1..10 --threads 1 --time-limit 0.006`): a fixed 6 ms keeps the
+/// MAZE replans' p99 at 8.1 ms and flies SIMPLE, MAZE and TWOSTOREY 10/10.
+pub const MIN_REPLAN_BUDGET: f64 = 0.006;
+
+/// The adaptive budget from the timed replans so far: total solve seconds and SQP iterations of
+/// those that completed one, and how many replans in a row completed none.
+#[derive(Debug, Default)]
+struct Budget {
+    seconds: f64,
+    iterations: usize,
+    empty: u32,
+}
+
+impl Budget {
+    fn next(&self, opt: &FlyOptions) -> f64 {
+        let Some(k) = opt.budget_iterations else {
+            return opt.replan_budget;
+        };
+        let b = if self.iterations == 0 {
+            MIN_REPLAN_BUDGET * 2f64.powi(self.empty.min(30) as i32)
+        } else {
+            k * self.seconds / self.iterations as f64
+        };
+        b.max(MIN_REPLAN_BUDGET).min(opt.replan_budget)
+    }
+
+    fn record(&mut self, solve_s: f64, iterations: usize) {
+        if iterations == 0 {
+            self.empty += 1;
+        } else {
+            self.seconds += solve_s;
+            self.iterations += iterations;
+            self.empty = 0;
+        }
+    }
+}
+
 /// Receding-horizon settings.
 #[derive(Debug, Clone)]
 pub struct FlyOptions {
@@ -25,8 +63,15 @@ pub struct FlyOptions {
     pub execute_steps: usize,
     /// How far along the refined path each sub-goal lies: this speed times the horizon, m/s.
     pub lookahead_speed: f64,
-    /// Wall-clock budget per replan, s (the solve stops by then; its result must still verify).
+    /// Wall-clock budget per replan, s (the solve stops by then; its result must still verify):
+    /// the fixed budget, or with `budget_iterations` the adaptive budget's cap.
     pub replan_budget: f64,
+    /// The adaptive budget (the default): each replan may take this many SQP iterations at the
+    /// mean time per iteration measured over the flight's replans so far, at least
+    /// [`MIN_REPLAN_BUDGET`] and at most `replan_budget`. Before any iteration has been timed it
+    /// starts at the floor and doubles after each replan that completed none. `None`: the fixed
+    /// `replan_budget`.
+    pub budget_iterations: Option<f64>,
     /// SQP iterations per replan, if limited: the deterministic counterpart of the budget (a
     /// real-time iteration scheme). A cut-short solve is resumed by the next replan, like one
     /// that ran out of budget.
@@ -43,6 +88,7 @@ impl Default for FlyOptions {
             execute_steps: 2,
             lookahead_speed: 0.6,
             replan_budget: 0.5,
+            budget_iterations: Some(2.0),
             replan_iterations: None,
             max_replans: 400,
         }
@@ -149,6 +195,7 @@ pub fn fly(scenario: &Scenario, seed: u64, opt: &FlyOptions) -> Flight {
     let mut held: Vec<Control> = Vec::new();
     let mut failures = 0;
     let mut resume: Option<Resume> = None;
+    let mut timing = Budget::default();
     for _ in 0..opt.max_replans {
         let y = *flight.states.last().expect("non-empty");
         let t_now = flight.controls.len() as f64 * h;
@@ -167,9 +214,11 @@ pub fn fly(scenario: &Scenario, seed: u64, opt: &FlyOptions) -> Flight {
         let guide = piece(&refined, s_now, s_goal);
         let resumed = resume.take().filter(|r: &Resume| r.continues(&y, &yf)).map(|r| r.state);
         let was_resumed = resumed.is_some();
+        let budget = timing.next(opt);
         let (status, iterations, last) =
-            replan(scenario, &y, &yf, &held, &guide, n, h, substeps, opt, &refined, resumed.as_ref());
+            replan(scenario, &y, &yf, &held, &guide, (n, h, substeps), budget, opt, &refined, resumed.as_ref());
         let solve_s = t.elapsed().as_secs_f64();
+        timing.record(solve_s, iterations);
         resume = last.map(|state| Resume { y, yf, state });
         let status = match status {
             Ok(controls) => {
@@ -245,9 +294,8 @@ fn replan(
     yf: &State,
     held: &[Control],
     guide: &[Vec3],
-    n: usize,
-    h: f64,
-    substeps: usize,
+    (n, h, substeps): (usize, f64, usize),
+    budget: f64,
     opt: &FlyOptions,
     refined: &[Vec3],
     resume: Option<&SqpState>,
@@ -270,7 +318,7 @@ fn replan(
     };
     states[0] = *y;
     let (tr, x0) = transcription_of(set, &scenario.env, h, *y, *yf, &controls, states, refined);
-    let deadline = Instant::now() + Duration::from_secs_f64(opt.replan_budget);
+    let deadline = Instant::now() + Duration::from_secs_f64(budget);
     let mut solver = set.solver.clone();
     if let Some(k) = opt.replan_iterations {
         solver.max_iterations = k.max(1);
@@ -291,4 +339,31 @@ fn replan(
         return (Err("unsafe".into()), rep.iterations, last);
     }
     (Ok(controls), rep.iterations, None)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_adaptive_budget_starts_at_its_floor_doubles_while_empty_and_follows_the_iteration_time() {
+        let opt = FlyOptions::default();
+        let mut b = Budget::default();
+        assert_eq!(b.next(&opt), MIN_REPLAN_BUDGET);
+        b.record(0.007, 0);
+        b.record(0.013, 0);
+        assert_eq!(b.next(&opt), 4.0 * MIN_REPLAN_BUDGET, "two empty replans in a row");
+        // Two iterations at 30 ms each on average.
+        b.record(0.09, 3);
+        assert!((b.next(&opt) - 0.06).abs() < 1e-12, "{}", b.next(&opt));
+        b.record(0.03, 1);
+        assert!((b.next(&opt) - 0.06).abs() < 1e-12);
+        // Within the floor and the cap.
+        b.record(0.0, 1000);
+        assert_eq!(b.next(&opt), MIN_REPLAN_BUDGET);
+        let slow = Budget { seconds: 100.0, iterations: 1, empty: 0 };
+        assert_eq!(slow.next(&opt), opt.replan_budget);
+        let fixed = FlyOptions { budget_iterations: None, replan_budget: 0.3, ..opt };
+        assert_eq!(b.next(&fixed), 0.3);
+    }
 }

@@ -9,7 +9,7 @@ mod min_time;
 
 pub use batch::{Batch, Query};
 pub use export::{plan_json, plan_json_in, write_csv};
-pub use fly::{fly, Flight, FlyOptions, Replan};
+pub use fly::{fly, Flight, FlyOptions, Replan, MIN_REPLAN_BUDGET};
 pub use guess::{arc_length_guess, tracking_guess};
 pub use min_time::{min_time, min_time_weighted, Probe};
 

@@ -53,7 +53,7 @@ fn receding_horizon_flights_reach_the_goal_holding_hover_terminated_plans() {
     for name in ["simple", "twostorey"] {
         let s = Scenario::resolve(name).unwrap();
         // A budget no replan reaches, so the flight is reproducible.
-        let opt = FlyOptions { replan_budget: 60.0, ..FlyOptions::default() };
+        let opt = FlyOptions { replan_budget: 60.0, budget_iterations: None, ..FlyOptions::default() };
         let f = fly(&s, 1, &opt);
         assert!(f.reached, "{name}: {:?}", f.message);
         // Replans happen every `execute_steps` intervals while flying.
@@ -75,7 +75,12 @@ fn replans_cut_to_two_iterations_resume_and_reach_the_goal() {
     use hoverplan::plan::{fly, FlyOptions};
     use hoverplan::verify::verify;
     let s = Scenario::resolve("maze").unwrap();
-    let opt = FlyOptions { replan_budget: 60.0, replan_iterations: Some(2), ..FlyOptions::default() };
+    let opt = FlyOptions {
+        replan_budget: 60.0,
+        budget_iterations: None,
+        replan_iterations: Some(2),
+        ..FlyOptions::default()
+    };
     let f = fly(&s, 1, &opt);
     assert!(f.reached, "{:?}", f.message);
     assert!(f.replans.iter().all(|r| r.iterations <= 2));
