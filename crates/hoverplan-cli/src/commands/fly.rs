@@ -10,11 +10,16 @@ use serde_json::json;
 use std::process::ExitCode;
 use std::time::Instant;
 
+/// The q-quantile of `sorted`, interpolated linearly between the order statistics around
+/// position q (n − 1): for q = ½ and an even count the mean of the two middle values, the median
+/// `bench` reports.
 fn percentile(sorted: &[f64], q: f64) -> f64 {
     if sorted.is_empty() {
         return f64::NAN;
     }
-    sorted[((q * (sorted.len() - 1) as f64).round() as usize).min(sorted.len() - 1)]
+    let at = q.clamp(0.0, 1.0) * (sorted.len() - 1) as f64;
+    let (lo, hi) = (at.floor() as usize, at.ceil() as usize);
+    sorted[lo] + (at - lo as f64) * (sorted[hi] - sorted[lo])
 }
 
 pub fn run(args: FlyArgs) -> anyhow::Result<ExitCode> {
@@ -165,4 +170,19 @@ fn one(args: &FlyArgs, s: &Scenario, seed: u64, opt: &FlyOptions, load_s: f64) -
             .map_err(|e| anyhow::anyhow!("cannot write {}: {e}", out.display()))?;
     }
     Ok(Summary { safe, flight_s: tf, solves, accepted, resumed })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::percentile;
+
+    #[test]
+    fn percentiles_interpolate_and_the_median_of_an_even_count_is_the_middle_mean() {
+        assert_eq!(percentile(&[1.0, 2.0, 4.0, 8.0], 0.5), 3.0);
+        assert_eq!(percentile(&[1.0, 2.0, 4.0], 0.5), 2.0);
+        assert_eq!(percentile(&[1.0, 2.0, 4.0, 8.0], 1.0), 8.0);
+        assert_eq!(percentile(&[1.0, 2.0, 4.0, 8.0], 0.0), 1.0);
+        assert!((percentile(&[0.0, 10.0], 0.99) - 9.9).abs() < 1e-12);
+        assert!(percentile(&[], 0.5).is_nan());
+    }
 }
