@@ -140,8 +140,18 @@ pub struct SolverSettings {
     /// Proximal term added to the Hessian (it carries no constraint curvature), for a strictly
     /// convex QP.
     pub regularization: f64,
-    /// Initial ℓ1 penalty of the merit function and of the elastic slacks.
+    /// Initial ℓ1 penalty of the elastic slacks (raised tenfold whenever a QP cannot halve the
+    /// linearized violation with its multipliers at the penalty). Small, so the first QPs,
+    /// whose linearized defects the trust region cannot close, trade closing them against J
+    /// instead of closing them at any cost in J: from 100 to 0.03, mean SQP iterations over
+    /// seeds 1..100 fell from 18.9 / 34.5 / 16.3 / 58.4 to 13.3 / 23.8 / 15.8 / 32.4 (SIMPLE,
+    /// MAZE, TWOSTOREY, CAVE), but two CAVE seeds (72, 100) got stuck in the wall that the large
+    /// penalty's first steps kept out of: see `fallback_penalty`.
     pub penalty: f64,
+    /// When every attempt (guesses, gap rows) fails, one more from `initial_guess` with this
+    /// initial penalty; 0 turns it off. The large penalty closes the defects first, whatever
+    /// the cost in J, which rescues seeds that the small one lets drift into a wall.
+    pub fallback_penalty: f64,
     /// When a full step falls short of the model's predicted merit decrease (ratio ≤ ¾), try it
     /// once more with the second-order correction of the defects and collision rows it leaves
     /// violated (`nlp::soc`), against the Maratos effect that otherwise keeps the trust region
@@ -172,7 +182,8 @@ impl Default for SolverSettings {
             tol_objective: 1e-3,
             screen_margin: 1.0,
             regularization: 1e-6,
-            penalty: 100.0,
+            penalty: 0.03,
+            fallback_penalty: 100.0,
             second_order_correction: false,
         }
     }
@@ -231,6 +242,12 @@ impl SolverSettings {
         pos("solver.tol_objective", self.tol_objective)?;
         pos("solver.regularization", self.regularization)?;
         pos("solver.penalty", self.penalty)?;
+        if !(self.fallback_penalty.is_finite() && self.fallback_penalty >= 0.0) {
+            return Err((
+                "solver.fallback_penalty",
+                format!("{} (must be ≥ 0; 0 turns it off)", self.fallback_penalty),
+            ));
+        }
         if !(self.screen_margin.is_finite() && self.screen_margin >= 0.0) {
             return Err(("solver.screen_margin", format!("{} (must be ≥ 0)", self.screen_margin)));
         }

@@ -97,6 +97,9 @@ pub struct Attempt {
     pub initial_guess: InitialGuess,
     /// Whether the gap segments carried collision rows (the fallback attempts).
     pub gap_rows: bool,
+    /// The SQP's initial penalty (`solver.penalty`, or `solver.fallback_penalty` in the last
+    /// attempt).
+    pub penalty: f64,
     /// How the solver stopped.
     pub solver_status: SolverStatus,
     /// SQP iterations.
@@ -332,24 +335,31 @@ pub(crate) fn solve_path(
         });
     }
     // Then, in flown mode, the same guesses with rows on the gap segments.
-    let mut attempts: Vec<(InitialGuess, bool)> = guesses.iter().map(|&g| (g, false)).collect();
+    let penalty = set.solver.penalty;
+    let mut attempts: Vec<(InitialGuess, bool, f64)> = guesses.iter().map(|&g| (g, false, penalty)).collect();
     if set.solver.gap_fallback && set.solver.collision == nlp::CollisionMode::Flown {
-        attempts.extend(guesses.iter().map(|&g| (g, true)));
+        attempts.extend(guesses.iter().map(|&g| (g, true, penalty)));
+    }
+    // Last, the configured guess with the large initial penalty (the SQP's only: IPOPT has none).
+    let fallback = set.solver.fallback_penalty;
+    if fallback > 0.0 && fallback != penalty && set.solver.backend == nlp::Backend::Sqp {
+        attempts.push((set.solver.initial_guess, false, fallback));
     }
     let mut report = None;
     let limit = set.time_limit.unwrap_or(f64::INFINITY);
     // What stands if the time runs out before the first solve.
     plan.status = PlanStatus::Timeout;
     plan.message = Some(format!("time limit of {limit} s reached after the roadmap, before the NLP"));
-    for (guess, gap_rows) in attempts {
+    for (guess, gap_rows, penalty) in attempts {
         if solve_deadline.is_some_and(|d| Instant::now() >= d) {
             break;
         }
         let t = Instant::now();
         let (mut tr, x0) = transcription_in(set, env, &path.refined, guess);
         tr.gap_rows = gap_rows;
-        let rep = nlp::solve_configured(&tr, &x0, &set.solver, solve_deadline);
-        tracing::info!(guess = ?guess, gap_rows, status = ?rep.status, iterations = rep.iterations, objective = rep.objective, "nlp solved");
+        let solver = nlp::SolverSettings { penalty, ..set.solver.clone() };
+        let rep = nlp::solve_configured(&tr, &x0, &solver, solve_deadline);
+        tracing::info!(guess = ?guess, gap_rows, penalty, status = ?rep.status, iterations = rep.iterations, objective = rep.objective, "nlp solved");
         plan.timings.nlp += t.elapsed().as_secs_f64();
         plan.controls = (1..=n).map(|i| tr.control(&rep.x, i)).collect();
         plan.states = (0..=n).map(|j| tr.state(&rep.x, j)).collect();
@@ -391,6 +401,7 @@ pub(crate) fn solve_path(
         plan.solver.attempts.push(Attempt {
             initial_guess: guess,
             gap_rows,
+            penalty,
             solver_status: rep.status,
             iterations: rep.iterations,
             status: plan.status,

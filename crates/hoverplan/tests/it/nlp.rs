@@ -330,13 +330,14 @@ fn grouped_chord_tests_change_no_evaluation() {
     }
 }
 
-/// MAZE seed 72 from the paper's guess gets stuck: a chord stays deep in a wall while the trust
-/// region collapses. The SQP stops there as infeasible after three iterations at a collapsed
-/// radius instead of creeping on to its iteration limit, and the planner's fallback guess
-/// plans the seed.
+/// MAZE seed 72 from the paper's guess, at the large initial penalty of 100, gets stuck: a chord
+/// stays deep in a wall while the trust region collapses. The SQP stops there as infeasible
+/// after three iterations at a collapsed radius instead of creeping on to its iteration limit,
+/// and the planner's fallback guess plans the seed.
 #[test]
 fn a_collapsed_trust_region_far_from_feasible_ends_the_attempt() {
-    let s = Scenario::resolve("maze").unwrap();
+    let mut s = Scenario::resolve("maze").unwrap();
+    s.settings.solver.penalty = 100.0;
     let (_, r) = find_path(&s, 72);
     let (tr, x0) = transcription(&s, &r.unwrap().refined);
     let rep = solve(&tr, &x0, &s.settings.solver, &mut ClarabelQp);
@@ -355,10 +356,10 @@ fn a_collapsed_trust_region_far_from_feasible_ends_the_attempt() {
 #[test]
 fn seed_one_plans_match_their_committed_digests() {
     let expected: [(&str, u64); 4] = [
-        ("simple", 0xe525e94a2d06a2d5),
-        ("maze", 0xbf6d7210699cfb58),
-        ("twostorey", 0x8a85ac76c7cb6696),
-        ("cave", 0xaa75c8a869c4ed8f),
+        ("simple", 0xa8d8c8a0f04ba68b),
+        ("maze", 0x14af7be67b74fef2),
+        ("twostorey", 0x42ebaf2719d4a278),
+        ("cave", 0x95cd39e300615ef5),
     ];
     let mut got = Vec::new();
     for (name, want) in expected {
@@ -458,11 +459,13 @@ fn a_seed_stuck_in_a_wall_in_paper_mode_plans_in_the_default_mode() {
 /// chords kept clear of the wall while the open defect between them tunnelled through it, and
 /// the line search found no way to close it (seed 66: infeasible from both guesses, a defect of
 /// 1.04 m left open). The fallback attempts with rows on the gap segments plan it to a verified
-/// flight. (Seeds 15, 58, 72 and 74 were such cases in earlier versions of the solver; which
-/// seeds are changes with every change to its path.)
+/// flight. At the large initial penalty of 100; seeds 15, 58, 72 and 74 were such cases in
+/// earlier versions of the solver, and at the default penalty none of seeds 1..100 needs the gap
+/// rows: which seeds do changes with every change to the solver's path.
 #[test]
 fn a_knot_across_a_wall_from_its_interval_end_is_pulled_back() {
     let mut s = Scenario::resolve("maze").unwrap();
+    s.settings.solver.penalty = 100.0;
     let p = plan(&s, 66);
     assert_eq!(p.status, PlanStatus::Success, "{:?}", p.message);
     assert!(p.verification.as_ref().unwrap().min_clearance >= s.settings.d_min);
@@ -470,6 +473,23 @@ fn a_knot_across_a_wall_from_its_interval_end_is_pulled_back() {
     assert!(p.solver.attempts.iter().filter(|a| !a.gap_rows).all(|a| a.status != PlanStatus::Success));
     s.settings.solver.gap_fallback = false;
     assert_ne!(plan(&s, 66).status, PlanStatus::Success, "without the gap rows the seed fails");
+}
+
+/// CAVE seed 72 at the default small initial penalty drifts into the tube wall from both guesses,
+/// with and without gap rows (each attempt stops with a numerical error, a chord still 1.4 m
+/// deep); the last attempt, from the paper's guess at `fallback_penalty`, closes the defects
+/// first and plans it to a verified flight.
+#[test]
+fn the_large_penalty_attempt_rescues_a_seed_the_small_one_lets_into_a_wall() {
+    let mut s = Scenario::resolve("cave").unwrap();
+    let p = plan(&s, 72);
+    assert_eq!(p.status, PlanStatus::Success, "{:?}", p.message);
+    assert!(p.verification.as_ref().unwrap().min_clearance >= s.settings.d_min);
+    let (last, rest) = p.solver.attempts.split_last().unwrap();
+    assert_eq!(last.penalty, s.settings.solver.fallback_penalty);
+    assert!(rest.iter().all(|a| a.penalty == s.settings.solver.penalty && a.status != PlanStatus::Success), "{rest:?}");
+    s.settings.solver.fallback_penalty = 0.0;
+    assert_ne!(plan(&s, 72).status, PlanStatus::Success, "without the large-penalty attempt the seed fails");
 }
 
 /// IPOPT (feature `ipopt`) on the same NLP: it must reach the SQP's optimum where both
