@@ -78,6 +78,14 @@ pub struct FlyOptions {
     pub replan_iterations: Option<usize>,
     /// Give up after this many replans.
     pub max_replans: usize,
+    /// Initial elastic penalty of each replan's SQP, if not the scenario's `solver.penalty`. A
+    /// replan starts from the held plan's rollout and must reach an iterate that verifies within
+    /// its budget, and a large penalty closes the defects first. Measured (`fly <name> --seeds
+    /// 1..10 --threads 1`): with `--replan-iterations 2`, at the plan's 0.03 SIMPLE, MAZE and
+    /// TWOSTOREY reach the goal in 9, 9 and 8 of 10 flights, at 100 in 10 each; with the
+    /// adaptive budget, at 0.03 all four 10/10 in each of three runs, at 100 TWOSTOREY 9/10 in
+    /// two of four (seed 2: ten replans in a row failed at a hover). So it stays the plan's.
+    pub replan_penalty: Option<f64>,
 }
 
 impl Default for FlyOptions {
@@ -91,6 +99,7 @@ impl Default for FlyOptions {
             budget_iterations: Some(2.0),
             replan_iterations: None,
             max_replans: 400,
+            replan_penalty: None,
         }
     }
 }
@@ -320,6 +329,7 @@ fn replan(
     let (tr, x0) = transcription_of(set, &scenario.env, h, *y, *yf, &controls, states, refined);
     let deadline = Instant::now() + Duration::from_secs_f64(budget);
     let mut solver = set.solver.clone();
+    solver.penalty = opt.replan_penalty.unwrap_or(solver.penalty);
     if let Some(k) = opt.replan_iterations {
         solver.max_iterations = k.max(1);
     }
