@@ -456,6 +456,35 @@ mod tests {
         (exact - fd).abs() <= 1e-6 * exact.abs().max(1.0)
     }
 
+    /// Asserts that `hess` (over [`CURVED`], zero elsewhere) is the central difference of
+    /// `grad` at z = (y, u); returns how many entries are material (|H| > 10⁻³).
+    fn matches_differences(
+        hess: &[[f64; 6]; 6],
+        y: &State,
+        u: &Control,
+        grad: impl Fn(&[f64; NY + NU]) -> [f64; NY + NU],
+    ) -> usize {
+        let z: [f64; NY + NU] = std::array::from_fn(|i| if i < NY { y[i] } else { u[i - NY] });
+        let mut nonzero = 0;
+        for c in 0..NY + NU {
+            let eps = 1e-5 * (1.0 + z[c].abs());
+            let (mut zp, mut zm) = (z, z);
+            zp[c] += eps;
+            zm[c] -= eps;
+            let (gp, gm) = (grad(&zp), grad(&zm));
+            for r in 0..NY + NU {
+                let fd = (gp[r] - gm[r]) / (2.0 * eps);
+                let ex = match (CURVED.iter().position(|&v| v == r), CURVED.iter().position(|&v| v == c)) {
+                    (Some(a), Some(b)) => hess[a][b],
+                    _ => 0.0,
+                };
+                assert!((ex - fd).abs() <= 1e-6 * fd.abs().max(1.0), "H[{r}][{c}] = {ex}, differences give {fd}");
+                nonzero += usize::from(ex.abs() > 1e-3);
+            }
+        }
+        nonzero
+    }
+
     #[test]
     fn the_exact_curvature_matches_differences_of_the_adjoint_gradient() {
         let p = VehicleParams::default();
@@ -473,22 +502,7 @@ mod tests {
                 let g: [f64; NY + NU] = std::array::from_fn(|i| if i < NY { gy[i] } else { gu[i - NY] });
                 g
             };
-            let z: [f64; NY + NU] = std::array::from_fn(|i| if i < NY { y[i] } else { u[i - NY] });
-            for c in 0..NY + NU {
-                let eps = 1e-5 * (1.0 + z[c].abs());
-                let (mut zp, mut zm) = (z, z);
-                zp[c] += eps;
-                zm[c] -= eps;
-                let (gp, gm) = (grad(&zp), grad(&zm));
-                for r in 0..NY + NU {
-                    let fd = (gp[r] - gm[r]) / (2.0 * eps);
-                    let ex = match (CURVED.iter().position(|&v| v == r), CURVED.iter().position(|&v| v == c)) {
-                        (Some(a), Some(b)) => hess[a][b],
-                        _ => 0.0,
-                    };
-                    assert!((ex - fd).abs() <= 1e-6 * fd.abs().max(1.0), "H[{r}][{c}] = {ex}, differences give {fd}");
-                }
-            }
+            matches_differences(&hess, &y, &u, grad);
         }
     }
 
@@ -522,24 +536,7 @@ mod tests {
                 }
                 g
             };
-            let z: [f64; NY + NU] = std::array::from_fn(|i| if i < NY { y[i] } else { u[i - NY] });
-            let mut nonzero = 0;
-            for c in 0..NY + NU {
-                let eps = 1e-5 * (1.0 + z[c].abs());
-                let (mut zp, mut zm) = (z, z);
-                zp[c] += eps;
-                zm[c] -= eps;
-                let (gp, gm) = (grad(&zp), grad(&zm));
-                for r in 0..NY + NU {
-                    let fd = (gp[r] - gm[r]) / (2.0 * eps);
-                    let ex = match (CURVED.iter().position(|&v| v == r), CURVED.iter().position(|&v| v == c)) {
-                        (Some(a), Some(b)) => hess[a][b],
-                        _ => 0.0,
-                    };
-                    assert!((ex - fd).abs() <= 1e-6 * fd.abs().max(1.0), "H[{r}][{c}] = {ex}, differences give {fd}");
-                    nonzero += usize::from(ex.abs() > 1e-3);
-                }
-            }
+            let nonzero = matches_differences(&hess, &y, &u, grad);
             assert!(nonzero > 10, "only {nonzero} entries of the curvature are material");
             // The sub-step weights matter: without them the curvature differs.
             let end_only = rk4_curvature(&p, &y, &u, h, k, &lambda);
