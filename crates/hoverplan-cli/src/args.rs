@@ -79,7 +79,8 @@ pub struct FlyArgs {
     #[arg(long)]
     pub time_limit: Option<f64>,
     /// SQP iterations per replan (default: the scenario's `solver.max_iterations`): the
-    /// deterministic counterpart of --time-limit; a cut-short solve is handled the same way.
+    /// deterministic counterpart of --time-limit, which then only bounds it (default 0.5 s);
+    /// a cut-short solve is handled the same way.
     #[arg(long)]
     pub replan_iterations: Option<usize>,
     /// Worker threads (default: all cores).

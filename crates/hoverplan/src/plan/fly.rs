@@ -30,7 +30,8 @@ struct Budget {
 
 impl Budget {
     fn next(&self, opt: &FlyOptions) -> f64 {
-        let Some(k) = opt.budget_iterations else {
+        // An iteration cap is the deterministic budget: the clock then only bounds it.
+        let Some(k) = opt.budget_iterations.filter(|_| opt.replan_iterations.is_none()) else {
             return opt.replan_budget;
         };
         let b = if self.iterations == 0 {
@@ -69,8 +70,8 @@ pub struct FlyOptions {
     /// The adaptive budget (the default): each replan may take this many SQP iterations at the
     /// mean time per iteration measured over the flight's replans so far, at least
     /// [`MIN_REPLAN_BUDGET`] and at most `replan_budget`. Before any iteration has been timed it
-    /// starts at the floor and doubles after each replan that completed none. `None`: the fixed
-    /// `replan_budget`.
+    /// starts at the floor and doubles after each replan that completed none. `None`, or with
+    /// `replan_iterations` set: the fixed `replan_budget`.
     pub budget_iterations: Option<f64>,
     /// SQP iterations per replan, if limited: the deterministic counterpart of the budget (a
     /// real-time iteration scheme). A cut-short solve is resumed by the next replan, like one
@@ -373,7 +374,9 @@ mod tests {
         assert_eq!(b.next(&opt), MIN_REPLAN_BUDGET);
         let slow = Budget { seconds: 100.0, iterations: 1, empty: 0 };
         assert_eq!(slow.next(&opt), opt.replan_budget);
-        let fixed = FlyOptions { budget_iterations: None, replan_budget: 0.3, ..opt };
+        let fixed = FlyOptions { budget_iterations: None, replan_budget: 0.3, ..opt.clone() };
         assert_eq!(b.next(&fixed), 0.3);
+        let capped = FlyOptions { replan_iterations: Some(2), ..opt };
+        assert_eq!(b.next(&capped), capped.replan_budget, "an iteration cap is the budget");
     }
 }
