@@ -507,7 +507,9 @@ fn queries_csv_gives_one_json_line_per_query_in_order() {
 fn fly_reaches_the_goal_and_its_flight_verifies() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("flight.json");
-    let o = hoverplan(&["fly", "simple", "--seed", "1", "--out", out.to_str().unwrap()]);
+    // A fixed budget no replan reaches: the adaptive default follows the clock, so a loaded test
+    // machine would fly another flight (its rule is unit-tested in the library).
+    let o = hoverplan(&["fly", "simple", "--seed", "1", "--time-limit", "60", "--out", out.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(0), "{}", stdout(&o));
     let doc: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
     assert_eq!(doc["status"], "success");
