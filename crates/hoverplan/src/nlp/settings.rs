@@ -234,6 +234,8 @@ impl SolverSettings {
         for (key, v) in [
             ("solver.acceptable_violation", self.acceptable_violation),
             ("solver.acceptable_stationarity", self.acceptable_stationarity),
+            ("solver.fallback_penalty", self.fallback_penalty),
+            ("solver.screen_margin", self.screen_margin),
         ] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err((key, format!("{v} (must be ≥ 0)")));
@@ -242,15 +244,6 @@ impl SolverSettings {
         pos("solver.tol_objective", self.tol_objective)?;
         pos("solver.regularization", self.regularization)?;
         pos("solver.penalty", self.penalty)?;
-        if !(self.fallback_penalty.is_finite() && self.fallback_penalty >= 0.0) {
-            return Err((
-                "solver.fallback_penalty",
-                format!("{} (must be ≥ 0; 0 turns it off)", self.fallback_penalty),
-            ));
-        }
-        if !(self.screen_margin.is_finite() && self.screen_margin >= 0.0) {
-            return Err(("solver.screen_margin", format!("{} (must be ≥ 0)", self.screen_margin)));
-        }
         Ok(())
     }
 }

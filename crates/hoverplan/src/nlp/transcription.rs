@@ -573,15 +573,8 @@ impl Transcription<'_> {
                     slack = slack.min(-value);
                     if !derivs {
                         if value > 0.0 {
-                            let through_rollout = Vec::new();
-                            rows.push(CollisionRow {
-                                value,
-                                grad: Vec::new(),
-                                interval: i,
-                                key,
-                                chord: ka,
-                                through_rollout,
-                            });
+                            let (grad, through_rollout) = (Vec::new(), Vec::new());
+                            rows.push(CollisionRow { value, grad, interval: i, key, chord: ka, through_rollout });
                         }
                         continue;
                     }
@@ -591,7 +584,7 @@ impl Transcription<'_> {
                         CollisionMode::Flown => [(ka, ga), (kb, gb)]
                             .into_iter()
                             .filter(|&(k, _)| k != GAP)
-                            .map(|(k, g)| (k, [g[0], g[1], g[2]]))
+                            .map(|(k, g)| (k, g.to_array()))
                             .collect(),
                     };
                     rows.push(CollisionRow { value, grad, interval: i, key, chord: ka, through_rollout });
