@@ -108,7 +108,9 @@ impl Environment {
             max_dist.min(self.point_clearance(a).min(self.point_clearance(b)) * (1.0 + 1e-9) + 1e-12)
         };
         self.traverse_near_segment(a, b, &mut bound, |tri, _, bound| {
-            let (d, ps, t, pt) = super::geometry::segment_triangle(a, b, tri);
+            let Some((d, ps, t, pt)) = super::geometry::segment_triangle_within(a, b, tri, *bound) else {
+                return false;
+            };
             if d <= *bound {
                 *bound = d;
                 best = Some(SegmentClearance { distance: d, on_segment: ps, t, on_mesh: pt });
@@ -165,7 +167,9 @@ impl Environment {
             bound = bound.min((d + band) * (1.0 + 1e-12) + 1e-15);
         }
         self.traverse_near_segment(a, b, &mut bound, |tri, id, bound| {
-            let (d, ps, t, pt) = super::geometry::segment_triangle(a, b, tri);
+            let Some((d, ps, t, pt)) = super::geometry::segment_triangle_within(a, b, tri, *bound) else {
+                return false;
+            };
             if d <= *bound {
                 out.push((id, SegmentClearance { distance: d, on_segment: ps, t, on_mesh: pt }));
                 *bound = bound.min(d + band);
@@ -183,7 +187,7 @@ impl Environment {
         let mut bound = max_dist;
         let mut hit = false;
         self.traverse_near_segment(a, b, &mut bound, |tri, _, bound| {
-            hit = super::geometry::segment_triangle(a, b, tri).0 <= *bound;
+            hit = super::geometry::segment_triangle_within(a, b, tri, *bound).is_some_and(|c| c.0 <= *bound);
             hit
         });
         hit
@@ -263,7 +267,7 @@ impl Environment {
         let mut blocked = false;
         let mut bound = d_min;
         self.traverse_near_segment(a, b, &mut bound, |tri, _, bound| {
-            blocked = super::geometry::segment_triangle(a, b, tri).0 < *bound;
+            blocked = super::geometry::segment_triangle_within(a, b, tri, *bound).is_some_and(|c| c.0 < *bound);
             blocked
         });
         !blocked

@@ -173,6 +173,32 @@ pub fn crossing_depth(a: Vec3, b: Vec3, tri: [Vec3; 3]) -> Option<(f64, Vec3, Ve
     Some(best)
 }
 
+/// Can segment `ab` come within `bound` of triangle `tri`? A cheap necessary test, tried
+/// before the exact [`segment_triangle`], whose three segment–segment and two point–triangle
+/// problems cost several times more: `false` when both end points lie farther than `bound` on
+/// one side of the triangle's plane, or the segment misses the triangle's bounding sphere
+/// (about its centroid) inflated by `bound`. Most triangles a BVH traversal reaches fail it.
+pub fn segment_may_reach_triangle(a: Vec3, b: Vec3, tri: [Vec3; 3], bound: f64) -> bool {
+    // A margin for the rounding of both tests: they must never reject a triangle within bound.
+    let bound = bound + 1e-9 * (1.0 + bound.abs());
+    let n = (tri[1] - tri[0]).cross(tri[2] - tri[0]);
+    let (da, db) = (n.dot(a - tri[0]), n.dot(b - tri[0]));
+    if da * db > 0.0 && da.abs().min(db.abs()).powi(2) > bound * bound * n.length_squared() {
+        return false;
+    }
+    let c = (tri[0] + tri[1] + tri[2]) * (1.0 / 3.0);
+    let r2 = (tri[0] - c).length_squared().max((tri[1] - c).length_squared()).max((tri[2] - c).length_squared());
+    let (q, _) = closest_on_segment(c, a, b);
+    let reach = bound + r2.sqrt();
+    (q - c).length_squared() <= reach * reach
+}
+
+/// [`segment_triangle`] when the pair may be within `bound` (see
+/// [`segment_may_reach_triangle`]), `None` when it certainly is not.
+pub fn segment_triangle_within(a: Vec3, b: Vec3, tri: [Vec3; 3], bound: f64) -> Option<(f64, Vec3, f64, Vec3)> {
+    segment_may_reach_triangle(a, b, tri, bound).then(|| segment_triangle(a, b, tri))
+}
+
 /// Exact distance between segment `ab` and triangle `tri`, with the witness points
 /// `(distance, on_segment, t, on_triangle)`.
 pub fn segment_triangle(a: Vec3, b: Vec3, tri: [Vec3; 3]) -> (f64, Vec3, f64, Vec3) {
@@ -225,6 +251,24 @@ mod tests {
             crossings += usize::from(d == 0.0);
         }
         assert!(crossings > 100, "the sample must include crossing segments");
+    }
+
+    #[test]
+    fn the_reach_test_keeps_every_triangle_within_the_bound_and_rejects_most_far_ones() {
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        let mut v = |s: f64| Vec3::new(rng.random_range(-s..s), rng.random_range(-s..s), rng.random_range(-s..s));
+        let mut rejected = 0;
+        for _ in 0..20000 {
+            // Small triangles and short segments spread over a box, as a traversal meets them.
+            let (c, a) = (v(3.0), v(3.0));
+            let (b, tri) = (a + v(0.3), [c + v(0.2), c + v(0.2), c + v(0.2)]);
+            let d = segment_triangle(a, b, tri).0;
+            for bound in [d, d * (1.0 + 1e-12), d + 0.1] {
+                assert!(segment_may_reach_triangle(a, b, tri, bound), "rejected at {bound}, distance {d}");
+            }
+            rejected += usize::from(!segment_may_reach_triangle(a, b, tri, 0.5 * d));
+        }
+        assert!(rejected > 10000, "only {rejected} of 20000 rejected at half the distance");
     }
 
     #[test]
