@@ -16,6 +16,17 @@ use rayon::prelude::*;
 /// candidates too (the pieces that can take over at a kink), m.
 const KINK_BAND: f64 = 0.1;
 
+/// Only chords whose nearest triangle is within d + this count the triangles of their
+/// [`KINK_BAND`]; farther chords count their nearest one alone, m. A kink matters where a row
+/// can become active, and on a finely tessellated wall a far chord's band holds dozens of
+/// triangles (the band's patch grows with the distance): on CAVE (65 536 triangles) the QPs of
+/// the first iterations had 1 600–1 800 rows, and 500–800 with this. Measured with
+/// `hoverplan bench --seeds 1..100 --threads 2` against no limit: CAVE's median total
+/// 0.93 → 0.68 s (QP 0.42 → 0.27 s), 100/100 on all four, mean iterations within the seeds'
+/// chaos (CAVE 33.6 → 36.7, MAZE 23.8 → 25.0, TWOSTOREY 15.8 → 15.0). 0.1 and 0.5 did as well
+/// in time; 0.1 took CAVE to 48 iterations.
+const KINK_REACH: f64 = 0.3;
+
 /// Rows of one interval whose gradient is within this cosine of a kept row's and whose value is
 /// at most `DUPLICATE_GAP` below it add nothing to the QP's model: they are dropped from it
 /// (they are still evaluated, and come back if they become the worst).
@@ -557,7 +568,8 @@ impl Transcription<'_> {
                             let (v, ga, gb) = self.segment_piece(i, &near[0].1, d_req, a, b);
                             cands.push((u64::from(u32::MAX) + ka as u64, ka, kb, v, ga, gb));
                         } else {
-                            let cut = near.first().map(|f| f.1.distance + KINK_BAND).unwrap_or(0.0);
+                            let band = |d: f64| if d <= d_req + KINK_REACH { KINK_BAND } else { 0.0 };
+                            let cut = near.first().map(|f| f.1.distance + band(f.1.distance)).unwrap_or(0.0);
                             for (id, c) in near.into_iter().take_while(|(_, c)| c.distance <= cut) {
                                 let (v, ga, gb) = self.triangle_piece(id, &c, d_req, a, b);
                                 cands.push((u64::from(id), ka, kb, v, ga, gb));

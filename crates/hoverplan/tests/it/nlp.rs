@@ -330,7 +330,7 @@ fn grouped_chord_tests_change_no_evaluation() {
     }
 }
 
-/// MAZE seed 72 from the paper's guess, at the large initial penalty of 100, gets stuck: a chord
+/// MAZE seed 62 from the paper's guess, at the large initial penalty of 100, gets stuck: a chord
 /// stays deep in a wall while the trust region collapses. The SQP stops there as infeasible
 /// after three iterations at a collapsed radius instead of creeping on to its iteration limit,
 /// and the planner's fallback guess plans the seed.
@@ -338,7 +338,7 @@ fn grouped_chord_tests_change_no_evaluation() {
 fn a_collapsed_trust_region_far_from_feasible_ends_the_attempt() {
     let mut s = Scenario::resolve("maze").unwrap();
     s.settings.solver.penalty = 100.0;
-    let (_, r) = find_path(&s, 72);
+    let (_, r) = find_path(&s, 62);
     let (tr, x0) = transcription(&s, &r.unwrap().refined);
     let rep = solve(&tr, &x0, &s.settings.solver, &mut ClarabelQp);
     assert_eq!(rep.status, SolverStatus::Infeasible);
@@ -346,7 +346,7 @@ fn a_collapsed_trust_region_far_from_feasible_ends_the_attempt() {
     assert!(rep.iterations < s.settings.solver.max_iterations);
     let last: Vec<f64> = rep.history.iter().rev().take(3).map(|h| h.radius).collect();
     assert!(last.len() == 3 && last.iter().all(|&r| r <= 1e-5), "{last:?}");
-    let p = plan(&s, 72);
+    let p = plan(&s, 62);
     assert_eq!(p.status, PlanStatus::Success, "{:?}", p.message);
     assert!(p.solver.attempts.len() > 1);
 }
@@ -356,10 +356,10 @@ fn a_collapsed_trust_region_far_from_feasible_ends_the_attempt() {
 #[test]
 fn seed_one_plans_match_their_committed_digests() {
     let expected: [(&str, u64); 4] = [
-        ("simple", 0xa8d8c8a0f04ba68b),
-        ("maze", 0x14af7be67b74fef2),
-        ("twostorey", 0x42ebaf2719d4a278),
-        ("cave", 0x95cd39e300615ef5),
+        ("simple", 0x60401beb93116a9e),
+        ("maze", 0xf343ac5ef7c312f8),
+        ("twostorey", 0xf5f8ee42e0f0f035),
+        ("cave", 0x2aba521a8663b43c),
     ];
     let mut got = Vec::new();
     for (name, want) in expected {
@@ -457,22 +457,22 @@ fn a_seed_stuck_in_a_wall_in_paper_mode_plans_in_the_default_mode() {
 
 /// Some MAZE seeds stop with a knot across a wall from where its interval ended: each side's
 /// chords kept clear of the wall while the open defect between them tunnelled through it, and
-/// the line search found no way to close it (seed 66: infeasible from both guesses, a defect of
-/// 1.04 m left open). The fallback attempts with rows on the gap segments plan it to a verified
-/// flight. At the large initial penalty of 100; seeds 15, 58, 72 and 74 were such cases in
+/// the line search found no way to close it (seed 83: infeasible from the paper's guess, a
+/// numerical error from the tracking one). The fallback attempt with rows on the gap segments
+/// plans it to a verified flight. At the large initial penalty of 100; seeds 15, 58, 66, 72 and 74 were such cases in
 /// earlier versions of the solver, and at the default penalty none of seeds 1..100 needs the gap
 /// rows: which seeds do changes with every change to the solver's path.
 #[test]
 fn a_knot_across_a_wall_from_its_interval_end_is_pulled_back() {
     let mut s = Scenario::resolve("maze").unwrap();
     s.settings.solver.penalty = 100.0;
-    let p = plan(&s, 66);
+    let p = plan(&s, 83);
     assert_eq!(p.status, PlanStatus::Success, "{:?}", p.message);
     assert!(p.verification.as_ref().unwrap().min_clearance >= s.settings.d_min);
     assert!(p.solver.attempts.last().unwrap().gap_rows, "{:?}", p.solver.attempts);
     assert!(p.solver.attempts.iter().filter(|a| !a.gap_rows).all(|a| a.status != PlanStatus::Success));
     s.settings.solver.gap_fallback = false;
-    assert_ne!(plan(&s, 66).status, PlanStatus::Success, "without the gap rows the seed fails");
+    assert_ne!(plan(&s, 83).status, PlanStatus::Success, "without the gap rows the seed fails");
 }
 
 /// CAVE seed 72 at the default small initial penalty drifts into the tube wall from both guesses,
@@ -544,7 +544,7 @@ mod ipopt {
     }
 }
 
-/// The second-order correction against the Maratos effect: on CAVE seed 1 the plain SQP creeps
+/// The second-order correction against the Maratos effect: on CAVE seed 7 the plain SQP creeps
 /// through a long tail of trust-region-limited steps; with the correction the trust region can
 /// grow, and the same verified plan quality is reached in fewer iterations.
 #[test]
@@ -552,7 +552,7 @@ fn the_second_order_correction_shortens_the_tail_on_cave() {
     let plain = Scenario::resolve("cave").unwrap();
     let mut soc = plain.clone();
     soc.settings.solver.second_order_correction = true;
-    let (p0, p1) = (plan(&plain, 1), plan(&soc, 1));
+    let (p0, p1) = (plan(&plain, 7), plan(&soc, 7));
     assert_eq!(p0.status, PlanStatus::Success);
     assert_eq!(p1.status, PlanStatus::Success);
     assert!(p1.solver.history.iter().any(|h| h.corrected), "no corrected step was accepted");
