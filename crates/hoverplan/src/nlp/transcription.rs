@@ -539,6 +539,10 @@ impl Transcription<'_> {
             // The previous chord's nearest triangle: consecutive chords are centimetres apart,
             // so it bounds the next gather's cut tightly from the start.
             let mut hint: Option<u32> = None;
+            // The previous chord's nearest distance: far from the mesh, the next chord's gather
+            // first runs without the band (a tighter bound, fewer triangles), and again with
+            // it only if its nearest triangle turns out within KINK_REACH.
+            let mut last_near = 0.0;
             for (ka, kb) in segs {
                 let (a, b) = match self.mode {
                     CollisionMode::Paper => (position(&yp), position(&yi)),
@@ -556,7 +560,13 @@ impl Transcription<'_> {
                         if kb != GAP && clear[ka] {
                             continue;
                         }
-                        let near = self.env.segment_triangles_near_nearest_from(a, b, reach, KINK_BAND, hint);
+                        let gather = |band| self.env.segment_triangles_near_nearest_from(a, b, reach, band, hint);
+                        let mut near =
+                            if last_near > d_req + KINK_REACH + KINK_BAND { gather(0.0) } else { Vec::new() };
+                        if near.first().is_none_or(|f| f.1.distance <= d_req + KINK_REACH) {
+                            near = gather(KINK_BAND);
+                        }
+                        last_near = near.first().map_or(f64::INFINITY, |f| f.1.distance);
                         hint = near.first().map(|f| f.0).or(hint);
                         let in_contact = near.first().is_some_and(|f| f.1.distance == 0.0);
                         if kb == GAP && !in_contact {
