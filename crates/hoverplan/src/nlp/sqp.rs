@@ -171,6 +171,15 @@ const ACCEPTABLE_WINDOW: usize = 5;
 
 /// Builds the elastic QP in (d, s⁺, s⁻, t): min ½ dᵀHd + ∇Jᵀd + ρ Σ(s⁺ + s⁻ + t) subject to
 /// h + A d = s⁺ − s⁻, c + C d ≤ t, slacks ≥ 0, and the bounds within the trust region.
+///
+/// A collision row satisfied at x (c ≤ 0) is hard (c + C d ≤ 0, no t): d = 0 satisfies it, so
+/// the QP stays feasible. Its slack would only let the QP trade the clearance it already has
+/// for J at the price ρ, and costs the KKT system a variable and a row; most rows near a
+/// finely tessellated wall are satisfied. `bench --seeds 1..100 --threads 2` against a slack on
+/// every row: 100/100 on all four either way, mean iterations SIMPLE 13.9 → 13.6, MAZE 25.0 →
+/// 24.4, TWOSTOREY 15.0 → 15.0, CAVE 36.7 → 33.0; median J unchanged; median totals over seeds
+/// 1..20 (best of three interleaved runs, one thread) CAVE 0.683 → 0.544 s, MAZE 0.216 →
+/// 0.205 s, TWOSTOREY 0.177 → 0.160 s.
 fn elastic_qp(
     ev: &Evaluation,
     hess: &[(usize, usize, f64)],
@@ -183,7 +192,10 @@ fn elastic_qp(
     let (lo, hi) = bounds;
     let (scales, radius) = trust;
     let me = ev.defects.len();
-    let mc = ev.collisions.len();
+    // Only violated collision rows get a slack: d = 0 satisfies the others, so the QP stays
+    // feasible without them, and each slack costs a variable and a row.
+    let elastic: Vec<bool> = ev.collisions.iter().map(|c| c.value > 0.0).collect();
+    let mc = elastic.iter().filter(|&&e| e).count();
     let (sp, sm, tc) = (n, n + me, n + 2 * me);
     let nv = n + 2 * me + mc;
     let mut qp = Qp { n: nv, q: vec![rho; nv], p: hess.to_vec(), ..Default::default() };
@@ -195,9 +207,13 @@ fn elastic_qp(
     }
     qp.b_eq = ev.defects.iter().map(|h| -h).collect();
     let mut row = 0;
-    for (j, c) in ev.collisions.iter().enumerate() {
+    let mut j = 0;
+    for (c, &e) in ev.collisions.iter().zip(&elastic) {
         qp.a_in.extend(c.grad.iter().map(|&(col, g)| (row, col, g)));
-        qp.a_in.push((row, tc + j, -1.0));
+        if e {
+            qp.a_in.push((row, tc + j, -1.0));
+            j += 1;
+        }
         qp.b_in.push(-c.value);
         row += 1;
     }
@@ -443,7 +459,9 @@ fn run(
             radius = (0.5 * radius.min(scaled_step)).max(1e-6);
         }
         tr.screen = screen_for(set, radius);
-        // The elastic slacks' penalty caps the multipliers. Raise it only when the QP could not
+        // The elastic slacks' penalty caps the multipliers of the elastic rows (a hard row's may
+        // exceed it, which then counts as capped too: measured, no difference over seeds
+        // 1..100 against counting the elastic rows alone). Raise it only when the QP could not
         // even halve the linearized violation: where the linearization is infeasible at any
         // penalty, raising it would only inflate the multipliers (and the Hessian).
         if lam >= 0.9 * rho && lin_after > 0.5 * ev.l1_violation {
