@@ -122,7 +122,12 @@ pub struct SolverSettings {
     /// Convergence when the step's largest component falls below this.
     pub tol_step: f64,
     /// Acceptable convergence when the constraints hold and J fell by less than this fraction
-    /// over the last five iterations.
+    /// over the last five iterations. Near a wall the SQP can go on sliding the path along it
+    /// for dozens of iterations of 1–3 cm steps, each lowering J by a few 0.01 %: from 1e-3 to
+    /// 3e-3, `bench --seeds 1..100 --threads 2` took mean iterations from 13.6 / 24.4 / 15.0 /
+    /// 33.0 to 13.1 / 22.2 / 12.8 / 24.6 (SIMPLE, MAZE, TWOSTOREY, CAVE), 100/100 either way,
+    /// for J +0.01 % at the median (mean +1.0 % on CAVE, where 12 seeds end more than 1 % higher,
+    /// at most 18 %; at most 3 % on MAZE).
     pub tol_objective: f64,
     /// Convergence when the KKT stationarity residual ‖∇J + Aᵀλ + Cᵀμ‖∞ falls below this (with
     /// the constraints within `tol_violation`).
@@ -179,7 +184,7 @@ impl Default for SolverSettings {
             tol_stationarity: 1e-6,
             acceptable_violation: 1e-3,
             acceptable_stationarity: 1e-4,
-            tol_objective: 1e-3,
+            tol_objective: 3e-3,
             screen_margin: 1.0,
             regularization: 1e-6,
             penalty: 0.03,

@@ -357,9 +357,9 @@ fn a_collapsed_trust_region_far_from_feasible_ends_the_attempt() {
 fn seed_one_plans_match_their_committed_digests() {
     let expected: [(&str, u64); 4] = [
         ("simple", 0x055d705871e27c30),
-        ("maze", 0xc688a9568d57b062),
-        ("twostorey", 0xd298c42867dfbb2a),
-        ("cave", 0x6802e2730772cbaa),
+        ("maze", 0xd087f2484d9b7f29),
+        ("twostorey", 0x7b5d5c3db7c580e5),
+        ("cave", 0x620af0fa111b8ee5),
     ];
     let mut got = Vec::new();
     for (name, want) in expected {

@@ -10,7 +10,7 @@ fn a_tiny_budget_on_cave_stops_early_with_a_verified_plan_or_timeout() {
     let mut s = Scenario::resolve("cave").unwrap();
     let full = plan(&s, 1);
     assert_eq!(full.status, PlanStatus::Success);
-    for limit in [0.02, 0.1, 0.25] {
+    for limit in [0.02, 0.05, 0.1] {
         s.settings.time_limit = Some(limit);
         let p = plan(&s, 1);
         match p.status {
