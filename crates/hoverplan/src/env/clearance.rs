@@ -230,10 +230,25 @@ impl Environment {
         let idx = self.mesh.indices();
         let dir = b - a;
         let inv = Vec3::new(1.0 / dir.x, 1.0 / dir.y, 1.0 / dir.z);
+        let len2 = dir.length_squared();
+        let inv_len2 = if len2 > f64::MIN_POSITIVE { 1.0 / len2 } else { 0.0 };
         self.mesh.bvh().traverse(|node| {
             let bb = node.aabb();
             if !segment_meets_box(a, dir, inv, bb.mins - Vec3::splat(*bound), bb.maxs + Vec3::splat(*bound)) {
                 return TraversalAction::Prune;
+            }
+            // The slab test inflates the box by a cube, whose corners reach up to √3 · bound
+            // away. For a box small against the bound (leaves of a fine mesh, far chords) the
+            // box's bounding sphere inflated by the bound trims them; for a large box it would
+            // rarely prune and only cost.
+            let half = (bb.maxs - bb.mins).length() * 0.5;
+            if half < *bound {
+                let c = (bb.mins + bb.maxs) * 0.5;
+                let t = ((c - a).dot(dir) * inv_len2).clamp(0.0, 1.0);
+                let reach = *bound + half + 1e-9 * (1.0 + *bound);
+                if (a + dir * t - c).length_squared() > reach * reach {
+                    return TraversalAction::Prune;
+                }
             }
             if let Some(leaf) = node.leaf_data() {
                 let t = idx[leaf as usize];
