@@ -34,6 +34,19 @@ const DUPLICATE_COS: f64 = 0.999;
 /// See [`DUPLICATE_COS`], m.
 const DUPLICATE_GAP: f64 = 0.005;
 
+/// A row with at least this much clearance to spare (c ≤ −this, m) is dropped from the QP when a
+/// more violated kept row's gradient is within [`FAR_COS`] of its own, whatever their values:
+/// below a nearly parallel row it is nearly implied, and so far from active its linearization
+/// only has to stop a long step through a wall, which the kept row does. On CAVE's fine mesh
+/// this halves the rows of the QPs with a large trust region. `bench --seeds 1..100 --threads
+/// 2`, against the near-duplicate rule alone: 100/100 on all four; CAVE median QP time 0.163 →
+/// 0.091 s, mean iterations 24.6 → 26.6; MAZE 22.2 → 22.6, fallback guesses 14 → 16; SIMPLE and
+/// TWOSTOREY within ±0.2; median J unchanged. Applied to every row (no FAR_ROW), MAZE lost a
+/// seed and needed 25 fallbacks.
+const FAR_ROW: f64 = 0.05;
+/// See [`FAR_ROW`].
+const FAR_COS: f64 = 0.99;
+
 /// Drops near-duplicate rows (see [`DUPLICATE_COS`]), keeping the most violated of each group.
 fn prune_parallel(mut rows: Vec<CollisionRow>) -> Vec<CollisionRow> {
     rows.sort_by(|a, b| b.value.total_cmp(&a.value).then(a.key.cmp(&b.key)).then(a.chord.cmp(&b.chord)));
@@ -41,12 +54,14 @@ fn prune_parallel(mut rows: Vec<CollisionRow>) -> Vec<CollisionRow> {
     let mut kept: Vec<(CollisionRow, f64)> = Vec::with_capacity(rows.len());
     for r in rows {
         let nr = norm(&r);
+        let is_far = r.value <= -FAR_ROW;
         let duplicate = nr > 0.0
             && kept.iter().any(|(q, nq)| {
-                q.value - r.value <= DUPLICATE_GAP
+                (is_far || q.value - r.value <= DUPLICATE_GAP)
                     && q.grad.len() == r.grad.len()
                     && q.grad.iter().zip(&r.grad).all(|(a, b)| a.0 == b.0)
-                    && q.grad.iter().zip(&r.grad).map(|(a, b)| a.1 * b.1).sum::<f64>() >= DUPLICATE_COS * nq * nr
+                    && q.grad.iter().zip(&r.grad).map(|(a, b)| a.1 * b.1).sum::<f64>()
+                        >= if is_far { FAR_COS } else { DUPLICATE_COS } * nq * nr
             });
         if !duplicate {
             kept.push((r, nr));

@@ -356,10 +356,10 @@ fn a_collapsed_trust_region_far_from_feasible_ends_the_attempt() {
 #[test]
 fn seed_one_plans_match_their_committed_digests() {
     let expected: [(&str, u64); 4] = [
-        ("simple", 0x055d705871e27c30),
-        ("maze", 0xd087f2484d9b7f29),
-        ("twostorey", 0x7b5d5c3db7c580e5),
-        ("cave", 0x620af0fa111b8ee5),
+        ("simple", 0x9c9f79a9e2bc0df9),
+        ("maze", 0x4acbf9b79cc688b0),
+        ("twostorey", 0x7b48d6e4da92ab7f),
+        ("cave", 0x6173ae370a4e67f7),
     ];
     let mut got = Vec::new();
     for (name, want) in expected {
@@ -457,22 +457,22 @@ fn a_seed_stuck_in_a_wall_in_paper_mode_plans_in_the_default_mode() {
 
 /// Some MAZE seeds stop with a knot across a wall from where its interval ended: each side's
 /// chords kept clear of the wall while the open defect between them tunnelled through it, and
-/// the line search found no way to close it (seed 167: infeasible from both guesses). The
+/// the line search found no way to close it (seed 153: infeasible from both guesses). The
 /// fallback attempt with rows on the gap segments plans it to a verified flight. At the large
-/// initial penalty of 100; seeds 15, 58, 66, 72, 74 and 83 were such cases in earlier versions
+/// initial penalty of 100; seeds 15, 58, 66, 72, 74, 83 and 167 were such cases in earlier versions
 /// of the solver, and at the default penalty none of MAZE seeds 1..300 needs the gap rows: which
 /// seeds do changes with every change to the solver's path.
 #[test]
 fn a_knot_across_a_wall_from_its_interval_end_is_pulled_back() {
     let mut s = Scenario::resolve("maze").unwrap();
     s.settings.solver.penalty = 100.0;
-    let p = plan(&s, 167);
+    let p = plan(&s, 153);
     assert_eq!(p.status, PlanStatus::Success, "{:?}", p.message);
     assert!(p.verification.as_ref().unwrap().min_clearance >= s.settings.d_min);
     assert!(p.solver.attempts.last().unwrap().gap_rows, "{:?}", p.solver.attempts);
     assert!(p.solver.attempts.iter().filter(|a| !a.gap_rows).all(|a| a.status != PlanStatus::Success));
     s.settings.solver.gap_fallback = false;
-    assert_ne!(plan(&s, 167).status, PlanStatus::Success, "without the gap rows the seed fails");
+    assert_ne!(plan(&s, 153).status, PlanStatus::Success, "without the gap rows the seed fails");
 }
 
 /// CAVE seed 72 at the default small initial penalty drifts into the tube wall from both guesses,
