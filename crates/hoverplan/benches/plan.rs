@@ -24,6 +24,14 @@ fn bench(c: &mut Criterion) {
         g.bench_function(BenchmarkId::new("derivatives", name), |b| {
             b.iter(|| pool.install(|| tr.evaluate(black_box(&x0), true).collisions.len()))
         });
+        // The same at seed 1's solved plan, where the flown chords sweep along the walls. At
+        // the guess, with hover controls, each interval's chords barely move, which flatters
+        // anything that shares work between neighbouring chords.
+        let p = plan(&s, 1);
+        let xs = tr.pack(&p.controls, &p.states);
+        g.bench_function(BenchmarkId::new("derivatives_at_plan", name), |b| {
+            b.iter(|| pool.install(|| tr.evaluate(black_box(&xs), true).collisions.len()))
+        });
     }
     g.finish();
 }
