@@ -178,7 +178,7 @@ impl Environment {
         });
         let cut = bound;
         out.retain(|c| c.1.distance <= cut);
-        out.sort_by(|x, y| x.1.distance.total_cmp(&y.1.distance).then(x.0.cmp(&y.0)));
+        out.sort_unstable_by(|x, y| x.1.distance.total_cmp(&y.1.distance).then(x.0.cmp(&y.0)));
         out
     }
 

@@ -49,7 +49,7 @@ const FAR_COS: f64 = 0.99;
 
 /// Drops near-duplicate rows (see [`DUPLICATE_COS`]), keeping the most violated of each group.
 fn prune_parallel(mut rows: Vec<CollisionRow>) -> Vec<CollisionRow> {
-    rows.sort_by(|a, b| b.value.total_cmp(&a.value).then(a.key.cmp(&b.key)).then(a.chord.cmp(&b.chord)));
+    rows.sort_unstable_by(|a, b| b.value.total_cmp(&a.value).then(a.key.cmp(&b.key)).then(a.chord.cmp(&b.chord)));
     let norm = |r: &CollisionRow| r.grad.iter().map(|g| g.1 * g.1).sum::<f64>().sqrt();
     let mut kept: Vec<(CollisionRow, f64)> = Vec::with_capacity(rows.len());
     for r in rows {
@@ -603,7 +603,7 @@ impl Transcription<'_> {
                     }
                 }
             }
-            cands.sort_by(|x, y| x.0.cmp(&y.0).then(y.3.total_cmp(&x.3)).then(x.1.cmp(&y.1)));
+            cands.sort_unstable_by(|x, y| x.0.cmp(&y.0).then(y.3.total_cmp(&x.3)).then(x.1.cmp(&y.1)));
             cands.dedup_by_key(|c| c.0);
             for (key, ka, kb, value, ga, gb) in cands {
                 {
