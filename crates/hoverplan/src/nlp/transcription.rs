@@ -76,10 +76,13 @@ fn clear_piece(c: &SegmentClearance, d_req: f64) -> (f64, Vec3, Vec3) {
     (d_req - c.distance, -ga, -gb)
 }
 
-/// Sub-steps per call below which the interval loop runs on one thread. Measured (solver s,
-/// medians over seeds 1..5): SIMPLE's 10 × 80 gained nothing from a second thread (0.089 s on
-/// one, 0.117 s on two), TWOSTOREY's 22 × 80 did (0.358 s → 0.268 s).
-const PARALLEL_WORK: usize = 1200;
+/// Sub-steps per call below which the interval loop runs on one thread (a receding-horizon
+/// replan's 6 × 20, for one). At 1 200 CAVE's 10 × 80 ran on one thread although evaluation is
+/// two thirds of its plans. `hoverplan bench --seeds 1..10`, median totals on one thread → two,
+/// two interleaved runs: SIMPLE 48–51 → 45–49 ms, MAZE 197–206 → 152–154 ms, TWOSTOREY 136–141
+/// → 116–117 ms, CAVE 337–358 → 252–259 ms (at 1 200: CAVE 343 → 336 ms). An earlier version
+/// had measured no gain for SIMPLE's 10 × 80 (0.089 s on one thread, 0.117 s on two).
+const PARALLEL_WORK: usize = 800;
 
 /// For each interval between consecutive `knots`, the guide segments it covers (see
 /// [`Transcription::guide_spans`]): each knot is placed on its nearest guide segment, searching

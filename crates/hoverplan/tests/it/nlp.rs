@@ -229,13 +229,15 @@ fn simple_plans_verify_and_the_discrete_map_matches_a_1ms_reference() {
 
 #[test]
 fn plans_are_identical_for_one_and_two_threads() {
-    let s = Scenario::resolve("twostorey").unwrap();
-    let run = |t: usize| rayon::ThreadPoolBuilder::new().num_threads(t).build().unwrap().install(|| plan(&s, 2));
-    let (a, b) = (run(1), run(2));
-    assert_eq!(a.status, b.status);
-    let bits = |p: &hoverplan::plan::Plan| p.controls.iter().flatten().map(|v| v.to_bits()).collect::<Vec<_>>();
-    assert_eq!(bits(&a), bits(&b));
-    assert_eq!(a.solver.iterations, b.solver.iterations);
+    for name in ["twostorey", "cave"] {
+        let s = Scenario::resolve(name).unwrap();
+        let run = |t: usize| rayon::ThreadPoolBuilder::new().num_threads(t).build().unwrap().install(|| plan(&s, 2));
+        let (a, b) = (run(1), run(2));
+        assert_eq!(a.status, b.status, "{name}");
+        let bits = |p: &hoverplan::plan::Plan| p.controls.iter().flatten().map(|v| v.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&a), bits(&b), "{name}");
+        assert_eq!(a.solver.iterations, b.solver.iterations, "{name}");
+    }
 }
 
 #[test]
