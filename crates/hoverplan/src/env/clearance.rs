@@ -159,7 +159,25 @@ impl Environment {
         band: f64,
         hint: Option<u32>,
     ) -> Vec<(u32, SegmentClearance)> {
-        let mut out = Vec::new();
+        self.segment_triangles_near_nearest_capped(a, b, max_dist, band, usize::MAX, hint)
+    }
+
+    /// [`segment_triangles_near_nearest_from`](Self::segment_triangles_near_nearest_from), cut
+    /// to its first `cap` triangles (and any tied with the last of them): the answer's cut is
+    /// also at most the `cap`-th smallest distance of the whole mesh to `ab`, so on a finely
+    /// tessellated wall the traversal stops widening once it holds `cap` triangles. Like the
+    /// band, the cap does not depend on the order of the visits or on the hint.
+    pub fn segment_triangles_near_nearest_capped(
+        &self,
+        a: Vec3,
+        b: Vec3,
+        max_dist: f64,
+        band: f64,
+        cap: usize,
+        hint: Option<u32>,
+    ) -> Vec<(u32, SegmentClearance)> {
+        let cap = cap.max(1);
+        let mut out: Vec<(u32, SegmentClearance)> = Vec::new();
         let mut bound = max_dist;
         if let Some(id) = hint.filter(|&id| (id as usize) < self.mesh.indices().len()) {
             let (d, ..) = super::geometry::segment_triangle(a, b, self.triangle(id));
@@ -173,6 +191,13 @@ impl Environment {
             if d <= *bound {
                 out.push((id, SegmentClearance { distance: d, on_segment: ps, t, on_mesh: pt }));
                 *bound = bound.min(d + band);
+                if out.len() > cap {
+                    // The cap-th smallest found so far bounds the cap-th smallest of all.
+                    out.select_nth_unstable_by(cap - 1, |x, y| x.1.distance.total_cmp(&y.1.distance));
+                    *bound = bound.min(out[cap - 1].1.distance);
+                    let cut = *bound;
+                    out.retain(|c| c.1.distance <= cut);
+                }
             }
             false
         });

@@ -27,6 +27,17 @@ const KINK_BAND: f64 = 0.1;
 /// in time; 0.1 took CAVE to 48 iterations.
 const KINK_REACH: f64 = 0.3;
 
+/// At most this many triangles of a chord's kink band, its nearest ones. On CAVE's tube (65 536
+/// triangles) a chord near the wall has about 50 triangles within the band, nearly parallel
+/// pieces of one smooth wall, and gathering them is most of its evaluation; on the box worlds a
+/// band holds about 3, so their plans are unchanged (bit for bit: the digests). `hoverplan
+/// bench --scenarios cave --seeds 1..100 --threads 2` against no cap: 100/100; mean iterations
+/// 26.6 → 24.3; median total 0.310 → 0.269 s (QP 0.129 → 0.105 s, evaluation 0.159 →
+/// 0.135 s); median J unchanged. A cap of 32: 28.0 iterations, 0.266 s; 24: 30.4, 0.241 s; 12
+/// lost two seeds. A band of 0.06 m instead (no cap) took CAVE to 0.247 s but changed the other
+/// worlds' plans, MAZE's QPs 13 % slower.
+const KINK_CAP: usize = 48;
+
 /// Rows of one interval whose gradient is within this cosine of a kept row's and whose value is
 /// at most `DUPLICATE_GAP` below it add nothing to the QP's model: they are dropped from it
 /// (they are still evaluated, and come back if they become the worst).
@@ -578,7 +589,8 @@ impl Transcription<'_> {
                         if kb != GAP && clear[ka] {
                             continue;
                         }
-                        let gather = |band| self.env.segment_triangles_near_nearest_from(a, b, reach, band, hint);
+                        let gather =
+                            |band| self.env.segment_triangles_near_nearest_capped(a, b, reach, band, KINK_CAP, hint);
                         let mut near =
                             if last_near > d_req + KINK_REACH + KINK_BAND { gather(0.0) } else { Vec::new() };
                         if near.first().is_none_or(|f| f.1.distance <= d_req + KINK_REACH) {

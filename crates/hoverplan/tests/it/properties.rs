@@ -68,6 +68,21 @@ proptest! {
                 s.env.segment_triangles_near_nearest_from(a, b, reach, band, hint).iter().map(|c| c.0).collect();
             prop_assert_eq!(&hinted, &want, "hint {:?}", hint);
         }
+        // A cap keeps the prefix up to its cap-th distance (ties included), whatever the hint.
+        for cap in [1, 5, 48] {
+            let last = full.iter().take_while(|c| c.1.distance <= cut).nth(cap - 1).map_or(f64::INFINITY, |c| c.1.distance);
+            let want: Vec<u32> =
+                full.iter().take_while(|c| c.1.distance <= cut.min(last)).map(|c| c.0).collect();
+            for hint in [want.first().copied(), Some(hint % n)] {
+                let capped: Vec<u32> = s
+                    .env
+                    .segment_triangles_near_nearest_capped(a, b, reach, band, cap, hint)
+                    .iter()
+                    .map(|c| c.0)
+                    .collect();
+                prop_assert_eq!(&capped, &want, "cap {} hint {:?}", cap, hint);
+            }
+        }
     }
 
     /// The existence query answers whether the full gather within the same distance is empty.
