@@ -9,7 +9,7 @@
 use super::hessian::{dynamics_curvature, quad_form, rollout_weights};
 use super::qp::{Qp, QpSolver};
 use super::soc;
-use super::transcription::{Evaluation, Transcription};
+use super::transcription::{CollisionRow, Evaluation, Transcription};
 use super::SolverSettings;
 use serde::Serialize;
 use std::time::Instant;
@@ -194,8 +194,8 @@ fn elastic_qp(
     let me = ev.defects.len();
     // Only violated collision rows get a slack: d = 0 satisfies the others, so the QP stays
     // feasible without them, and each slack costs a variable and a row.
-    let elastic: Vec<bool> = ev.collisions.iter().map(|c| c.value > 0.0).collect();
-    let mc = elastic.iter().filter(|&&e| e).count();
+    let elastic = |c: &CollisionRow| c.value > 0.0;
+    let mc = ev.collisions.iter().filter(|c| elastic(c)).count();
     let (sp, sm, tc) = (n, n + me, n + 2 * me);
     let nv = n + 2 * me + mc;
     let mut qp = Qp { n: nv, q: vec![rho; nv], p: hess.to_vec(), ..Default::default() };
@@ -208,9 +208,9 @@ fn elastic_qp(
     qp.b_eq = ev.defects.iter().map(|h| -h).collect();
     let mut row = 0;
     let mut j = 0;
-    for (c, &e) in ev.collisions.iter().zip(&elastic) {
+    for c in &ev.collisions {
         qp.a_in.extend(c.grad.iter().map(|&(col, g)| (row, col, g)));
-        if e {
+        if elastic(c) {
             qp.a_in.push((row, tc + j, -1.0));
             j += 1;
         }

@@ -65,14 +65,13 @@ fn prune_parallel(mut rows: Vec<CollisionRow>) -> Vec<CollisionRow> {
     let mut kept: Vec<(CollisionRow, f64)> = Vec::with_capacity(rows.len());
     for r in rows {
         let nr = norm(&r);
-        let is_far = r.value <= -FAR_ROW;
+        let (gap, cos) = if r.value <= -FAR_ROW { (f64::INFINITY, FAR_COS) } else { (DUPLICATE_GAP, DUPLICATE_COS) };
         let duplicate = nr > 0.0
             && kept.iter().any(|(q, nq)| {
-                (is_far || q.value - r.value <= DUPLICATE_GAP)
+                q.value - r.value <= gap
                     && q.grad.len() == r.grad.len()
                     && q.grad.iter().zip(&r.grad).all(|(a, b)| a.0 == b.0)
-                    && q.grad.iter().zip(&r.grad).map(|(a, b)| a.1 * b.1).sum::<f64>()
-                        >= if is_far { FAR_COS } else { DUPLICATE_COS } * nq * nr
+                    && q.grad.iter().zip(&r.grad).map(|(a, b)| a.1 * b.1).sum::<f64>() >= cos * nq * nr
             });
         if !duplicate {
             kept.push((r, nr));
@@ -572,6 +571,8 @@ impl Transcription<'_> {
             // first runs without the band (a tighter bound, fewer triangles), and again with
             // it only if its nearest triangle turns out within KINK_REACH.
             let mut last_near = 0.0;
+            // Does a chord at this nearest distance count its kink band (see KINK_REACH)?
+            let counts_band = |d: f64| d <= d_req + KINK_REACH;
             for (ka, kb) in segs {
                 let (a, b) = match self.mode {
                     CollisionMode::Paper => (position(&yp), position(&yi)),
@@ -593,7 +594,7 @@ impl Transcription<'_> {
                             |band| self.env.segment_triangles_near_nearest_capped(a, b, reach, band, KINK_CAP, hint);
                         let mut near =
                             if last_near > d_req + KINK_REACH + KINK_BAND { gather(0.0) } else { Vec::new() };
-                        if near.first().is_none_or(|f| f.1.distance <= d_req + KINK_REACH) {
+                        if near.first().is_none_or(|f| counts_band(f.1.distance)) {
                             near = gather(KINK_BAND);
                         }
                         last_near = near.first().map_or(f64::INFINITY, |f| f.1.distance);
@@ -608,7 +609,7 @@ impl Transcription<'_> {
                             let (v, ga, gb) = self.segment_piece(i, &near[0].1, d_req, a, b);
                             cands.push((u64::from(u32::MAX) + ka as u64, ka, kb, v, ga, gb));
                         } else {
-                            let band = |d: f64| if d <= d_req + KINK_REACH { KINK_BAND } else { 0.0 };
+                            let band = |d: f64| if counts_band(d) { KINK_BAND } else { 0.0 };
                             let cut = near.first().map(|f| f.1.distance + band(f.1.distance)).unwrap_or(0.0);
                             for (id, c) in near.into_iter().take_while(|(_, c)| c.distance <= cut) {
                                 let (v, ga, gb) = self.triangle_piece(id, &c, d_req, a, b);
