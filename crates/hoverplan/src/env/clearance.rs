@@ -8,6 +8,7 @@
 use super::Environment;
 use parry3d_f64::math::Vector as Vec3;
 use parry3d_f64::query::{PointQuery, Ray, RayCast};
+use std::collections::BinaryHeap;
 
 /// The closest pair between a segment and the mesh.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -69,6 +70,83 @@ pub fn dist_beta(a: Vec3, b: Vec3, ref_a: Vec3, ref_b: Vec3) -> (f64, Vec3, Vec3
     }
     let g = (mid - q) / d * 0.5;
     (d, g, g)
+}
+
+/// Which triangles [`Environment::segment_triangles_gather`] returns for a segment: those
+/// within `max_dist` and within `band` of the nearest one, at most `cap` of them (the nearest,
+/// and any tied with the last), when the nearest is within `band_within`; otherwise the nearest
+/// alone (and its ties). One traversal decides which as it goes, so a segment far from the mesh
+/// never pays for a band it does not keep.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Gather {
+    /// Only triangles within this distance of the segment, m.
+    pub max_dist: f64,
+    /// Triangles up to this much farther than the nearest one come too, m.
+    pub band: f64,
+    /// The band counts only when the nearest triangle is within this distance, m.
+    pub band_within: f64,
+    /// At most this many triangles of the band, its nearest ones.
+    pub cap: usize,
+}
+
+impl Gather {
+    /// The exact band query: every triangle within `band` of the nearest and `max_dist` of the
+    /// segment, uncapped.
+    pub fn band(max_dist: f64, band: f64) -> Self {
+        Gather { max_dist, band, band_within: f64::INFINITY, cap: usize::MAX }
+    }
+}
+
+/// The state of one gather: the triangles found so far, the `cap_len` smallest distances among
+/// them (a max-heap of their bits: distances are non-negative, so bit order is numeric order),
+/// and the nearest distance.
+struct Gathered {
+    out: Vec<(u32, SegmentClearance)>,
+    cap: BinaryHeap<u64>,
+    cap_len: usize,
+    best: f64,
+}
+
+impl Gathered {
+    fn push(&mut self, id: u32, c: SegmentClearance) {
+        self.best = self.best.min(c.distance);
+        let bits = c.distance.to_bits();
+        if self.cap.len() < self.cap_len {
+            self.cap.push(bits);
+        } else if self.cap.peek().is_some_and(|&m| bits < m) {
+            self.cap.pop();
+            self.cap.push(bits);
+        }
+        self.out.push((id, c));
+    }
+
+    /// The `cap_len`-th smallest distance found so far, once that many are found: it bounds the
+    /// `cap_len`-th smallest of all from above.
+    fn cap_bound(&self) -> f64 {
+        if self.cap.len() < self.cap_len {
+            f64::INFINITY
+        } else {
+            self.cap.peek().map_or(f64::INFINITY, |&m| f64::from_bits(m))
+        }
+    }
+
+    /// The traversal's bound: never below the answer's cut, so nothing it needs is pruned.
+    fn bound(&self, q: &Gather) -> f64 {
+        let band_bound = if self.best <= q.band_within {
+            self.best + q.band
+        } else {
+            // The nearest may still turn out within `band_within`: keep every triangle its band
+            // could hold.
+            (q.band_within + q.band).max(self.best)
+        };
+        q.max_dist.min(band_bound).min(self.cap_bound())
+    }
+
+    /// The answer's cut, once every triangle it can hold is found.
+    fn cut(&self, q: &Gather) -> f64 {
+        let band = if self.best <= q.band_within { q.band } else { 0.0 };
+        q.max_dist.min(self.best + band).min(self.cap_bound())
+    }
 }
 
 impl Environment {
@@ -143,65 +221,45 @@ impl Environment {
         max_dist: f64,
         band: f64,
     ) -> Vec<(u32, SegmentClearance)> {
-        self.segment_triangles_near_nearest_from(a, b, max_dist, band, None)
+        self.segment_triangles_gather(a, b, &Gather::band(max_dist, band), None)
     }
 
-    /// [`segment_triangles_near_nearest`](Self::segment_triangles_near_nearest), with the index
-    /// of a triangle likely to be near the segment (the previous sub-step chord's nearest): its
-    /// distance + `band` bounds the answer's cut from above, so the traversal starts with that
-    /// bound instead of `max_dist` and prunes most of the tree at once. The result is the same
+    /// The triangles of `q` for segment `ab`, sorted by distance then triangle index (see
+    /// [`Gather`] for which). `hint` is the index of a triangle likely to be near the segment
+    /// (the previous sub-step chord's nearest): it is taken first, so its distance bounds the
+    /// traversal from the start and prunes most of the tree at once. The answer is the same
     /// whatever the hint (an exact bound, never a guess); an out-of-range hint is ignored.
-    pub fn segment_triangles_near_nearest_from(
+    pub fn segment_triangles_gather(
         &self,
         a: Vec3,
         b: Vec3,
-        max_dist: f64,
-        band: f64,
+        q: &Gather,
         hint: Option<u32>,
     ) -> Vec<(u32, SegmentClearance)> {
-        self.segment_triangles_near_nearest_capped(a, b, max_dist, band, usize::MAX, hint)
-    }
-
-    /// [`segment_triangles_near_nearest_from`](Self::segment_triangles_near_nearest_from), cut
-    /// to its first `cap` triangles (and any tied with the last of them): the answer's cut is
-    /// also at most the `cap`-th smallest distance of the whole mesh to `ab`, so on a finely
-    /// tessellated wall the traversal stops widening once it holds `cap` triangles. Like the
-    /// band, the cap does not depend on the order of the visits or on the hint.
-    pub fn segment_triangles_near_nearest_capped(
-        &self,
-        a: Vec3,
-        b: Vec3,
-        max_dist: f64,
-        band: f64,
-        cap: usize,
-        hint: Option<u32>,
-    ) -> Vec<(u32, SegmentClearance)> {
-        let cap = cap.max(1);
-        let mut out: Vec<(u32, SegmentClearance)> = Vec::new();
-        let mut bound = max_dist;
-        if let Some(id) = hint.filter(|&id| (id as usize) < self.mesh.indices().len()) {
-            let (d, ..) = super::geometry::segment_triangle(a, b, self.triangle(id));
-            // Slightly above, so rounding cannot prune the hinted triangle itself.
-            bound = bound.min((d + band) * (1.0 + 1e-12) + 1e-15);
+        let mut g = Gathered { out: Vec::new(), cap: BinaryHeap::new(), cap_len: q.cap.max(1), best: f64::INFINITY };
+        let hint = hint.filter(|&id| (id as usize) < self.mesh.indices().len());
+        if let Some(id) = hint {
+            let (d, ps, t, pt) = super::geometry::segment_triangle(a, b, self.triangle(id));
+            if d <= q.max_dist {
+                g.push(id, SegmentClearance { distance: d, on_segment: ps, t, on_mesh: pt });
+            }
         }
+        let mut bound = g.bound(q);
         self.traverse_near_segment(a, b, &mut bound, |tri, id, bound| {
+            if Some(id) == hint {
+                return false;
+            }
             let Some((d, ps, t, pt)) = super::geometry::segment_triangle_within(a, b, tri, *bound) else {
                 return false;
             };
             if d <= *bound {
-                out.push((id, SegmentClearance { distance: d, on_segment: ps, t, on_mesh: pt }));
-                *bound = bound.min(d + band);
-                if out.len() > cap {
-                    // The cap-th smallest found so far bounds the cap-th smallest of all.
-                    out.select_nth_unstable_by(cap - 1, |x, y| x.1.distance.total_cmp(&y.1.distance));
-                    *bound = bound.min(out[cap - 1].1.distance);
-                    let cut = *bound;
-                    out.retain(|c| c.1.distance <= cut);
-                }
+                g.push(id, SegmentClearance { distance: d, on_segment: ps, t, on_mesh: pt });
+                *bound = g.bound(q);
             }
             false
         });
-        let cut = bound;
+        let cut = g.cut(q);
+        let mut out = g.out;
         out.retain(|c| c.1.distance <= cut);
         out.sort_unstable_by(|x, y| x.1.distance.total_cmp(&y.1.distance).then(x.0.cmp(&y.0)));
         out

@@ -9,7 +9,7 @@ mod mesh;
 mod ply;
 mod write;
 
-pub use clearance::{dist_beta, ClearanceBranch, RefClearance, SegmentClearance};
+pub use clearance::{dist_beta, ClearanceBranch, Gather, RefClearance, SegmentClearance};
 pub use error::EnvError;
 pub use load::{load_mesh, parse_mesh, MeshFormat};
 pub use mesh::{Environment, MeshStats, TriangleSoup};

@@ -8,7 +8,7 @@
 
 use super::{CollisionMode, Contact};
 use crate::env::geometry::distance_to_segment;
-use crate::env::{dist_beta, Environment, SegmentClearance, Vec3};
+use crate::env::{dist_beta, Environment, Gather, SegmentClearance, Vec3};
 use crate::model::{hover_control, position, rk4_interval, rk4_states, Control, Jac, State, VehicleParams, NU, NY};
 use rayon::prelude::*;
 
@@ -567,12 +567,8 @@ impl Transcription<'_> {
             // The previous chord's nearest triangle: consecutive chords are centimetres apart,
             // so it bounds the next gather's cut tightly from the start.
             let mut hint: Option<u32> = None;
-            // The previous chord's nearest distance: far from the mesh, the next chord's gather
-            // first runs without the band (a tighter bound, fewer triangles), and again with
-            // it only if its nearest triangle turns out within KINK_REACH.
-            let mut last_near = 0.0;
-            // Does a chord at this nearest distance count its kink band (see KINK_REACH)?
-            let counts_band = |d: f64| d <= d_req + KINK_REACH;
+            // A chord counts its kink band only when its nearest triangle is within KINK_REACH.
+            let query = Gather { max_dist: reach, band: KINK_BAND, band_within: d_req + KINK_REACH, cap: KINK_CAP };
             for (ka, kb) in segs {
                 let (a, b) = match self.mode {
                     CollisionMode::Paper => (position(&yp), position(&yi)),
@@ -590,14 +586,7 @@ impl Transcription<'_> {
                         if kb != GAP && clear[ka] {
                             continue;
                         }
-                        let gather =
-                            |band| self.env.segment_triangles_near_nearest_capped(a, b, reach, band, KINK_CAP, hint);
-                        let mut near =
-                            if last_near > d_req + KINK_REACH + KINK_BAND { gather(0.0) } else { Vec::new() };
-                        if near.first().is_none_or(|f| counts_band(f.1.distance)) {
-                            near = gather(KINK_BAND);
-                        }
-                        last_near = near.first().map_or(f64::INFINITY, |f| f.1.distance);
+                        let near = self.env.segment_triangles_gather(a, b, &query, hint);
                         hint = near.first().map(|f| f.0).or(hint);
                         let in_contact = near.first().is_some_and(|f| f.1.distance == 0.0);
                         if kb == GAP && !in_contact {
@@ -609,9 +598,7 @@ impl Transcription<'_> {
                             let (v, ga, gb) = self.segment_piece(i, &near[0].1, d_req, a, b);
                             cands.push((u64::from(u32::MAX) + ka as u64, ka, kb, v, ga, gb));
                         } else {
-                            let band = |d: f64| if counts_band(d) { KINK_BAND } else { 0.0 };
-                            let cut = near.first().map(|f| f.1.distance + band(f.1.distance)).unwrap_or(0.0);
-                            for (id, c) in near.into_iter().take_while(|(_, c)| c.distance <= cut) {
+                            for (id, c) in near {
                                 let (v, ga, gb) = self.triangle_piece(id, &c, d_req, a, b);
                                 cands.push((u64::from(id), ka, kb, v, ga, gb));
                             }

@@ -3,7 +3,7 @@
 //! round-trip.
 
 use hoverplan::env::geometry::segment_triangle;
-use hoverplan::env::{Environment, TriangleSoup, Vec3};
+use hoverplan::env::{Environment, Gather, TriangleSoup, Vec3};
 use hoverplan::model::{hover_control, hover_state, rk4_interval, rk4_states, VehicleParams};
 use hoverplan::roadmap::refine;
 use hoverplan::scenario::{Scenario, ScenarioSettings};
@@ -64,8 +64,12 @@ proptest! {
         // A hint (near, far or out of range) bounds the traversal but never changes the answer.
         let n = s.env.triangles().count() as u32;
         for hint in [want.first().copied(), Some(hint % n), Some(n + 5)] {
-            let hinted: Vec<u32> =
-                s.env.segment_triangles_near_nearest_from(a, b, reach, band, hint).iter().map(|c| c.0).collect();
+            let hinted: Vec<u32> = s
+                .env
+                .segment_triangles_gather(a, b, &Gather::band(reach, band), hint)
+                .iter()
+                .map(|c| c.0)
+                .collect();
             prop_assert_eq!(&hinted, &want, "hint {:?}", hint);
         }
         // A cap keeps the prefix up to its cap-th distance (ties included), whatever the hint.
@@ -76,12 +80,41 @@ proptest! {
             for hint in [want.first().copied(), Some(hint % n)] {
                 let capped: Vec<u32> = s
                     .env
-                    .segment_triangles_near_nearest_capped(a, b, reach, band, cap, hint)
+                    .segment_triangles_gather(a, b, &Gather { cap, ..Gather::band(reach, band) }, hint)
                     .iter()
                     .map(|c| c.0)
                     .collect();
                 prop_assert_eq!(&capped, &want, "cap {} hint {:?}", cap, hint);
             }
+        }
+    }
+
+    /// With the band only near the mesh: a segment whose nearest triangle is within
+    /// `band_within` gets its capped band, a farther one its nearest alone (and its ties),
+    /// whatever the hint.
+    #[test]
+    fn a_gather_counts_its_band_only_near_the_mesh(
+        a in prop::array::uniform3(-2.0..42.0f64),
+        b in prop::array::uniform3(-4.0..10.0f64),
+        band_within in 0.0..1.5f64,
+        band in 0.0..0.5f64,
+        hint in 0u32..100_000,
+    ) {
+        static CAVE: std::sync::OnceLock<Scenario> = std::sync::OnceLock::new();
+        let s = CAVE.get_or_init(|| Scenario::resolve("cave").unwrap());
+        let (a, b) = (Vec3::from(a), Vec3::new(a[0] + b[0] * 0.3, b[1], b[2] * 0.5));
+        let reach = 3.0;
+        let full = s.env.segment_triangles_within(a, b, reach);
+        let nearest = full.first().map_or(f64::INFINITY, |c| c.1.distance);
+        let band_here = if nearest <= band_within { band } else { 0.0 };
+        let last = full.iter().take_while(|c| c.1.distance <= nearest + band_here).nth(47);
+        let cut = (nearest + band_here).min(last.map_or(f64::INFINITY, |c| c.1.distance));
+        let want: Vec<u32> = full.iter().take_while(|c| c.1.distance <= cut).map(|c| c.0).collect();
+        let n = s.env.triangles().count() as u32;
+        let q = Gather { max_dist: reach, band, band_within, cap: 48 };
+        for hint in [None, want.first().copied(), Some(hint % n), full.last().map(|c| c.0)] {
+            let got: Vec<u32> = s.env.segment_triangles_gather(a, b, &q, hint).iter().map(|c| c.0).collect();
+            prop_assert_eq!(&got, &want, "hint {:?}", hint);
         }
     }
 
