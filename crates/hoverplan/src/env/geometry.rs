@@ -24,45 +24,51 @@ pub fn distance_to_segment(p: Vec3, a: Vec3, b: Vec3) -> f64 {
 /// The closest point to `p` on the triangle `(a, b, c)` (Ericson, Real-Time Collision Detection
 /// §5.1.5, by Voronoi regions).
 pub fn closest_on_triangle(p: Vec3, a: Vec3, b: Vec3, c: Vec3) -> Vec3 {
+    closest_on_triangle_face(p, a, b, c).0
+}
+
+/// [`closest_on_triangle`], and whether `p` lies in the face's Voronoi region (it projects
+/// onto the interior, not onto an edge or a corner).
+fn closest_on_triangle_face(p: Vec3, a: Vec3, b: Vec3, c: Vec3) -> (Vec3, bool) {
     let ab = b - a;
     let ac = c - a;
     let ap = p - a;
     let d1 = ab.dot(ap);
     let d2 = ac.dot(ap);
     if d1 <= 0.0 && d2 <= 0.0 {
-        return a;
+        return (a, false);
     }
     let bp = p - b;
     let d3 = ab.dot(bp);
     let d4 = ac.dot(bp);
     if d3 >= 0.0 && d4 <= d3 {
-        return b;
+        return (b, false);
     }
     let vc = d1 * d4 - d3 * d2;
     if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
         let v = d1 / (d1 - d3);
-        return a + ab * v;
+        return (a + ab * v, false);
     }
     let cp = p - c;
     let d5 = ab.dot(cp);
     let d6 = ac.dot(cp);
     if d6 >= 0.0 && d5 <= d6 {
-        return c;
+        return (c, false);
     }
     let vb = d5 * d2 - d1 * d6;
     if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
         let w = d2 / (d2 - d6);
-        return a + ac * w;
+        return (a + ac * w, false);
     }
     let va = d3 * d6 - d5 * d4;
     if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
         let w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
-        return b + (c - b) * w;
+        return (b + (c - b) * w, false);
     }
     let denom = 1.0 / (va + vb + vc);
     let v = vb * denom;
     let w = vc * denom;
-    a + ab * v + ac * w
+    (a + ab * v + ac * w, true)
 }
 
 /// Closest points between segments `p1q1` and `p2q2` (Ericson §5.1.9): `(c1, s, c2, t)`.
@@ -213,8 +219,17 @@ pub fn segment_triangle(a: Vec3, b: Vec3, tri: [Vec3; 3]) -> (f64, Vec3, f64, Ve
             best = (d, ps, t, pt);
         }
     };
+    let mut faces = 0;
     for (s, t) in [(a, 0.0), (b, 1.0)] {
-        consider(s, t, closest_on_triangle(s, tri[0], tri[1], tri[2]));
+        let (q, face) = closest_on_triangle_face(s, tri[0], tri[1], tri[2]);
+        consider(s, t, q);
+        faces += usize::from(face);
+    }
+    // Both ends over the face, and no crossing: the segment's projection lies inside the
+    // triangle, the distance to the plane is linear along it without a sign change, so an end
+    // point is closest and no edge can be nearer.
+    if faces == 2 {
+        return best;
     }
     for k in 0..3 {
         let (c1, s, c2, _) = closest_segment_segment(a, b, tri[k], tri[(k + 1) % 3]);
@@ -251,6 +266,31 @@ mod tests {
             crossings += usize::from(d == 0.0);
         }
         assert!(crossings > 100, "the sample must include crossing segments");
+        // Short segments near a triangle's face (sub-step chords along a wall), where both ends
+        // often lie over the face and the edges are skipped.
+        let mut over_face = 0;
+        for _ in 0..5000 {
+            let (t0, t1, t2) = (v(), v(), v());
+            let n = (t1 - t0).cross(t2 - t0).normalize();
+            let (u, w): (f64, f64) = (rng_unit(&mut v), rng_unit(&mut v));
+            let (u, w) = if u + w > 1.0 { (1.0 - u, 1.0 - w) } else { (u, w) };
+            let a = t0 + (t1 - t0) * u + (t2 - t0) * w + n * (0.5 * rng_unit(&mut v) - 0.1);
+            let b = a + v() * 0.05;
+            let (d, ps, _, pt) = segment_triangle(a, b, [t0, t1, t2]);
+            let id = Pose::IDENTITY;
+            let reference =
+                query::distance(&id, &Segment::new(a, b), &id, &Triangle::new(t0, t1, t2)).unwrap().distance;
+            assert!((d - reference).abs() < 1e-7, "{d} vs parry {reference}");
+            assert!(((ps - pt).length() - d).abs() < 1e-9);
+            let face = |p| closest_on_triangle_face(p, t0, t1, t2).1;
+            over_face += usize::from(face(a) && face(b) && d > 0.0);
+        }
+        assert!(over_face > 1000, "the sample must hold segments over the face: {over_face}");
+    }
+
+    /// A number in [0, 1) from the sampler of 3-vectors in [−2, 2)³.
+    fn rng_unit(v: &mut impl FnMut() -> Vec3) -> f64 {
+        (v().x + 2.0) / 4.0
     }
 
     #[test]
