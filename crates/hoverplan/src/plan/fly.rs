@@ -6,7 +6,7 @@
 
 use super::{arc_length_guess, transcription_of};
 use crate::env::Vec3;
-use crate::model::{hover_control, hover_state, position, rk4_states, Control, State};
+use crate::model::{hover_control, hover_state, position, rk4_states, Control, State, VehicleParams};
 use crate::nlp::{solve_configured_from, SolverStatus, SqpState};
 use crate::roadmap::{find_path, path_length, point_at_arc_length};
 use crate::scenario::Scenario;
@@ -289,6 +289,19 @@ impl Resume {
     }
 }
 
+/// Does a plan ending in `end` leave the vehicle in a hover that hover commands keep? The
+/// verifier checks the end position and speed; a plan cut short by the budget can also end at
+/// rest but tilted, or off the hover thrust, and the hover commands that follow (while replans
+/// fail) then accelerate it: MAZE seed 3 once drifted at 0.25 m/s from a 27 mrad tilt into a
+/// wall. The attitude and thrust lag their commands (τ_att, τ_thr), so a tilt θ adds about
+/// g θ τ_att of speed and a thrust error ΔT about ΔT τ_thr / m: both are held to the verifier's
+/// 2 cm/s.
+fn holds_hover(p: &VehicleParams, end: &State) -> bool {
+    let tilt = END_VEL_TOL / (p.gravity * p.tau_att);
+    let thrust = END_VEL_TOL * p.mass / p.tau_thr;
+    end[6].abs() <= tilt && end[7].abs() <= tilt && (end[9] - p.hover_thrust()).abs() <= thrust
+}
+
 /// See [`Resume::continues`]: 5 cm, 5 cm/s, 0.05 rad, 0.05 N.
 const RESUME_DRIFT: f64 = 0.05;
 
@@ -345,8 +358,8 @@ fn replan(
         return (Err(format!("{:?}", rep.status).to_lowercase()), rep.iterations, last);
     }
     let controls: Vec<Control> = (1..=n).map(|i| tr.control(&rep.x, i)).collect();
-    let (rv, _) = verify::verify(&scenario.env, p, y, &controls, h, [yf[0], yf[1], yf[2]], set.d_min);
-    if !rv.safe {
+    let (rv, rollout) = verify::verify(&scenario.env, p, y, &controls, h, [yf[0], yf[1], yf[2]], set.d_min);
+    if !rv.safe || !holds_hover(p, rollout.last().expect("non-empty")) {
         return (Err("unsafe".into()), rep.iterations, last);
     }
     (Ok(controls), rep.iterations, None)
@@ -378,5 +391,36 @@ mod tests {
         assert_eq!(b.next(&fixed), 0.3);
         let capped = FlyOptions { replan_iterations: Some(2), ..opt };
         assert_eq!(b.next(&capped), capped.replan_budget, "an iteration cap is the budget");
+    }
+
+    /// A plan's end at rest but tilted, or off the hover thrust, is no hover: held with hover
+    /// commands it picks up speed. Within the tolerances a second of hover commands adds at most
+    /// about the verifier's 2 cm/s; at MAZE seed 3's 27 mrad it added eight times that.
+    #[test]
+    fn only_a_level_hover_at_hover_thrust_holds() {
+        let p = VehicleParams::default();
+        let hover = hover_state(&p, [1.0, 2.0, 3.0], 0.0);
+        assert!(holds_hover(&p, &hover));
+        let speed_after_a_second = |y: &State| {
+            let end = *verify::dense_rollout(&p, y, &[hover_control(&p)], 1.0).last().unwrap();
+            (end[3] * end[3] + end[4] * end[4] + end[5] * end[5]).sqrt()
+        };
+        let tilt = END_VEL_TOL / (p.gravity * p.tau_att);
+        for k in [6, 7] {
+            let mut y = hover;
+            y[k] = 0.99 * tilt;
+            assert!(holds_hover(&p, &y));
+            assert!(speed_after_a_second(&y) <= 1.5 * END_VEL_TOL, "{}", speed_after_a_second(&y));
+            y[k] = 0.027;
+            assert!(!holds_hover(&p, &y));
+            assert!(speed_after_a_second(&y) > 5.0 * END_VEL_TOL, "{}", speed_after_a_second(&y));
+        }
+        let mut y = hover;
+        y[9] += 1.0;
+        assert!(!holds_hover(&p, &y));
+        assert!(speed_after_a_second(&y) > END_VEL_TOL);
+        y[9] = p.hover_thrust() + 0.99 * END_VEL_TOL * p.mass / p.tau_thr;
+        assert!(holds_hover(&p, &y));
+        assert!(speed_after_a_second(&y) <= 1.5 * END_VEL_TOL, "{}", speed_after_a_second(&y));
     }
 }
