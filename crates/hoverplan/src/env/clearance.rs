@@ -98,11 +98,11 @@ impl Gather {
 }
 
 /// The state of one gather: the triangles found so far, the `cap_len` smallest distances among
-/// them (a max-heap of their bits: distances are non-negative, so bit order is numeric order),
-/// and the nearest distance.
+/// them (`smallest`, a max-heap of their bits: distances are non-negative, so bit order is
+/// numeric order), and the nearest distance.
 struct Gathered {
     out: Vec<(u32, SegmentClearance)>,
-    cap: BinaryHeap<u64>,
+    smallest: BinaryHeap<u64>,
     cap_len: usize,
     best: f64,
 }
@@ -111,11 +111,11 @@ impl Gathered {
     fn push(&mut self, id: u32, c: SegmentClearance) {
         self.best = self.best.min(c.distance);
         let bits = c.distance.to_bits();
-        if self.cap.len() < self.cap_len {
-            self.cap.push(bits);
-        } else if self.cap.peek().is_some_and(|&m| bits < m) {
-            self.cap.pop();
-            self.cap.push(bits);
+        if self.smallest.len() < self.cap_len {
+            self.smallest.push(bits);
+        } else if self.smallest.peek().is_some_and(|&m| bits < m) {
+            self.smallest.pop();
+            self.smallest.push(bits);
         }
         self.out.push((id, c));
     }
@@ -123,10 +123,10 @@ impl Gathered {
     /// The `cap_len`-th smallest distance found so far, once that many are found: it bounds the
     /// `cap_len`-th smallest of all from above.
     fn cap_bound(&self) -> f64 {
-        if self.cap.len() < self.cap_len {
+        if self.smallest.len() < self.cap_len {
             f64::INFINITY
         } else {
-            self.cap.peek().map_or(f64::INFINITY, |&m| f64::from_bits(m))
+            self.smallest.peek().map_or(f64::INFINITY, |&m| f64::from_bits(m))
         }
     }
 
@@ -236,7 +236,8 @@ impl Environment {
         q: &Gather,
         hint: Option<u32>,
     ) -> Vec<(u32, SegmentClearance)> {
-        let mut g = Gathered { out: Vec::new(), cap: BinaryHeap::new(), cap_len: q.cap.max(1), best: f64::INFINITY };
+        let mut g =
+            Gathered { out: Vec::new(), smallest: BinaryHeap::new(), cap_len: q.cap.max(1), best: f64::INFINITY };
         let hint = hint.filter(|&id| (id as usize) < self.mesh.indices().len());
         if let Some(id) = hint {
             let (d, ps, t, pt) = super::geometry::segment_triangle(a, b, self.triangle(id));

@@ -254,15 +254,7 @@ mod tests {
         let mut crossings = 0;
         for _ in 0..5000 {
             let (a, b, t0, t1, t2) = (v(), v(), v(), v(), v());
-            let (d, ps, t, pt) = segment_triangle(a, b, [t0, t1, t2]);
-            let id = Pose::IDENTITY;
-            let reference =
-                query::distance(&id, &Segment::new(a, b), &id, &Triangle::new(t0, t1, t2)).unwrap().distance;
-            assert!((d - reference).abs() < 1e-7, "{d} vs parry {reference}");
-            assert!(((ps - pt).length() - d).abs() < 1e-9);
-            assert!((a + (b - a) * t - ps).length() < 1e-9);
-            // The triangle witness lies on the triangle.
-            assert!((closest_on_triangle(pt, t0, t1, t2) - pt).length() < 1e-9);
+            let d = checked_against_parry(a, b, [t0, t1, t2]);
             crossings += usize::from(d == 0.0);
         }
         assert!(crossings > 100, "the sample must include crossing segments");
@@ -276,16 +268,25 @@ mod tests {
             let (u, w) = if u + w > 1.0 { (1.0 - u, 1.0 - w) } else { (u, w) };
             let a = t0 + (t1 - t0) * u + (t2 - t0) * w + n * (0.5 * rng_unit(&mut v) - 0.1);
             let b = a + v() * 0.05;
-            let (d, ps, _, pt) = segment_triangle(a, b, [t0, t1, t2]);
-            let id = Pose::IDENTITY;
-            let reference =
-                query::distance(&id, &Segment::new(a, b), &id, &Triangle::new(t0, t1, t2)).unwrap().distance;
-            assert!((d - reference).abs() < 1e-7, "{d} vs parry {reference}");
-            assert!(((ps - pt).length() - d).abs() < 1e-9);
+            let d = checked_against_parry(a, b, [t0, t1, t2]);
             let face = |p| closest_on_triangle_face(p, t0, t1, t2).1;
             over_face += usize::from(face(a) && face(b) && d > 0.0);
         }
         assert!(over_face > 1000, "the sample must hold segments over the face: {over_face}");
+    }
+
+    /// [`segment_triangle`] for `ab` and `tri`, checked: its distance is parry's, and its
+    /// witnesses lie on the segment (at its parameter) and on the triangle, that distance apart.
+    fn checked_against_parry(a: Vec3, b: Vec3, tri: [Vec3; 3]) -> f64 {
+        let (d, ps, t, pt) = segment_triangle(a, b, tri);
+        let id = Pose::IDENTITY;
+        let reference =
+            query::distance(&id, &Segment::new(a, b), &id, &Triangle::new(tri[0], tri[1], tri[2])).unwrap().distance;
+        assert!((d - reference).abs() < 1e-7, "{d} vs parry {reference}");
+        assert!(((ps - pt).length() - d).abs() < 1e-9);
+        assert!((a + (b - a) * t - ps).length() < 1e-9);
+        assert!((closest_on_triangle(pt, tri[0], tri[1], tri[2]) - pt).length() < 1e-9);
+        d
     }
 
     /// A number in [0, 1) from the sampler of 3-vectors in [−2, 2)³.

@@ -297,9 +297,13 @@ impl Resume {
 /// g θ τ_att of speed and a thrust error ΔT about ΔT τ_thr / m: both are held to the verifier's
 /// 2 cm/s.
 fn holds_hover(p: &VehicleParams, end: &State) -> bool {
-    let tilt = END_VEL_TOL / (p.gravity * p.tau_att);
-    let thrust = END_VEL_TOL * p.mass / p.tau_thr;
+    let (tilt, thrust) = hover_tolerances(p);
     end[6].abs() <= tilt && end[7].abs() <= tilt && (end[9] - p.hover_thrust()).abs() <= thrust
+}
+
+/// [`holds_hover`]'s largest tilt (rad) and thrust error (N).
+fn hover_tolerances(p: &VehicleParams) -> (f64, f64) {
+    (END_VEL_TOL / (p.gravity * p.tau_att), END_VEL_TOL * p.mass / p.tau_thr)
 }
 
 /// See [`Resume::continues`]: 5 cm, 5 cm/s, 0.05 rad, 0.05 N.
@@ -405,7 +409,7 @@ mod tests {
             let end = *verify::dense_rollout(&p, y, &[hover_control(&p)], 1.0).last().unwrap();
             (end[3] * end[3] + end[4] * end[4] + end[5] * end[5]).sqrt()
         };
-        let tilt = END_VEL_TOL / (p.gravity * p.tau_att);
+        let (tilt, thrust) = hover_tolerances(&p);
         for k in [6, 7] {
             let mut y = hover;
             y[k] = 0.99 * tilt;
@@ -419,7 +423,7 @@ mod tests {
         y[9] += 1.0;
         assert!(!holds_hover(&p, &y));
         assert!(speed_after_a_second(&y) > END_VEL_TOL);
-        y[9] = p.hover_thrust() + 0.99 * END_VEL_TOL * p.mass / p.tau_thr;
+        y[9] = p.hover_thrust() + 0.99 * thrust;
         assert!(holds_hover(&p, &y));
         assert!(speed_after_a_second(&y) <= 1.5 * END_VEL_TOL, "{}", speed_after_a_second(&y));
     }
