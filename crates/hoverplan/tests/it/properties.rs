@@ -19,6 +19,18 @@ fn point(r: f64) -> impl Strategy<Value = [f64; 3]> {
     prop::array::uniform3(-r..r)
 }
 
+/// CAVE, loaded once for the property tests that query its 65,536-triangle tube.
+fn cave() -> &'static Scenario {
+    static CAVE: std::sync::OnceLock<Scenario> = std::sync::OnceLock::new();
+    CAVE.get_or_init(|| Scenario::resolve("cave").unwrap())
+}
+
+/// A segment from the draw `a` to a point between 1.2 m behind and 3 m ahead of it along the
+/// tube's axis, at the drawn cross-section `(b[1], b[2] / 2)`.
+fn cave_segment(a: [f64; 3], b: [f64; 3]) -> (Vec3, Vec3) {
+    (Vec3::from(a), Vec3::new(a[0] + b[0] * 0.3, b[1], b[2] * 0.5))
+}
+
 proptest! {
     #![proptest_config(config(96))]
 
@@ -53,9 +65,7 @@ proptest! {
         band in 0.0..0.5f64,
         hint in 0u32..100_000,
     ) {
-        static CAVE: std::sync::OnceLock<Scenario> = std::sync::OnceLock::new();
-        let s = CAVE.get_or_init(|| Scenario::resolve("cave").unwrap());
-        let (a, b) = (Vec3::from(a), Vec3::new(a[0] + b[0] * 0.3, b[1], b[2] * 0.5));
+        let (s, (a, b)) = (cave(), cave_segment(a, b));
         let full = s.env.segment_triangles_within(a, b, reach);
         let cut = full.first().map(|f| f.1.distance + band).unwrap_or(0.0);
         let want: Vec<u32> = full.iter().take_while(|c| c.1.distance <= cut).map(|c| c.0).collect();
@@ -100,9 +110,7 @@ proptest! {
         band in 0.0..0.5f64,
         hint in 0u32..100_000,
     ) {
-        static CAVE: std::sync::OnceLock<Scenario> = std::sync::OnceLock::new();
-        let s = CAVE.get_or_init(|| Scenario::resolve("cave").unwrap());
-        let (a, b) = (Vec3::from(a), Vec3::new(a[0] + b[0] * 0.3, b[1], b[2] * 0.5));
+        let (s, (a, b)) = (cave(), cave_segment(a, b));
         let reach = 3.0;
         let full = s.env.segment_triangles_within(a, b, reach);
         let nearest = full.first().map_or(f64::INFINITY, |c| c.1.distance);
@@ -125,9 +133,7 @@ proptest! {
         b in prop::array::uniform3(-4.0..10.0f64),
         reach in 0.0..3.0f64,
     ) {
-        static CAVE: std::sync::OnceLock<Scenario> = std::sync::OnceLock::new();
-        let s = CAVE.get_or_init(|| Scenario::resolve("cave").unwrap());
-        let (a, b) = (Vec3::from(a), Vec3::new(a[0] + b[0] * 0.3, b[1], b[2] * 0.5));
+        let (s, (a, b)) = (cave(), cave_segment(a, b));
         let any = !s.env.segment_triangles_within(a, b, reach).is_empty();
         prop_assert_eq!(s.env.segment_within(a, b, reach), any);
     }
