@@ -35,8 +35,9 @@ pub enum Contact {
 pub enum InitialGuess {
     /// The paper's: knots spread along the refined path by arc length, at hover.
     Paper,
-    /// A minimum-jerk time-parametrization of the refined path tracked by forward shooting:
-    /// dynamically consistent except for the last interval.
+    /// The refined path at constant speed, and the commands of eq. 1 linearized about hover
+    /// that follow it best in least squares, ending at rest at the goal: knots and commands
+    /// nearly satisfy the dynamics (`plan::tracking_guess`).
     Tracking,
 }
 

@@ -1,8 +1,9 @@
-//! The paper's initial guess: knots spread along the refined path by arc length, at hover.
-//! A replaceable function: a dynamically consistent guess can take its place.
+//! Initial guesses for the NLP: the paper's hover knots spread along the refined path by arc
+//! length, and a dynamically consistent one fitted to the same path in time.
 
 use crate::env::Vec3;
 use crate::model::{hover_control, hover_state, Control, State, VehicleParams};
+use crate::nlp::transcription::W;
 use crate::roadmap::{path_length, point_at_arc_length};
 
 /// N hover controls and N + 1 hover knots at arc-length fractions j / N of `path`.
@@ -13,11 +14,37 @@ pub fn arc_length_guess(p: &VehicleParams, path: &[Vec3], n: usize) -> (Vec<Cont
     (vec![hover_control(p); n], states)
 }
 
-/// A dynamically consistent guess: time-parametrize `path` with a minimum-jerk profile
-/// s(τ) = L (10τ³ − 15τ⁴ + 6τ⁵) (at rest at both ends, within tf), then shoot forward interval by
-/// interval, choosing each interval's command by a few Gauss–Newton steps on the exact
-/// sensitivities so the interval ends near the profile's position and velocity. The knots are
-/// the rollout's, so every defect but the last interval's is zero from the start.
+/// Points per interval at which the tracking guess's flown position is fitted to the path: the
+/// knots alone leave the curve between them free to cut corners. `bench --initial-guess
+/// tracking --seeds 1..10 --threads 1`, mean iterations MAZE / TWOSTOREY (measured while the
+/// end conditions were heavily weighted rows, not yet exact): 2 samples 14.4 / 11.4, 4 samples
+/// 13.7 / 11.3, 8 samples 14.6 / 11.4.
+const FIT_SAMPLES: usize = 4;
+
+/// Weight of the commands' effort (times J's weights W) against the squared path error in m² at
+/// each fitted point. Measured as [`FIT_SAMPLES`]: 10⁻³ gave 13.8 / 11.4 iterations, 10⁻² 13.7 /
+/// 11.3, 10⁻¹ 14.1 / 11.8, 1 14.4 / 11.6, 10² 15.2 / 12.0 (CAVE 29–50 at every weight): the
+/// fit is insensitive to it; it keeps the normal equations definite.
+const FIT_EFFORT: f64 = 1e-2;
+
+/// A dynamically consistent guess: the refined path traversed at constant speed in tf (the
+/// paper's knots by arc length, now with times), and the N commands whose flight follows it best.
+///
+/// About hover, eq. 1 separates into three copies of one linear system, one per axis:
+/// p' = v, v' = k a − (C_D/m) v, a' = (u − a)/τ, where a is the pitch (x), the roll (y) or the
+/// thrust's excess over m g (z), k is g or 1/m and τ is τ_att or τ_thr. Its RK4 map is exactly
+/// linear in the interval's start state and command, so each axis is a least-squares problem in
+/// its N commands: the flown position at [`FIT_SAMPLES`] points per interval against the path,
+/// plus a small effort term ([`FIT_EFFORT`]), subject to ending at rest at the goal (three
+/// equalities, solved exactly through their Schur complement). The knots are that model's states, so an interval's defect is only eq. 1's
+/// nonlinearity; the thrust command is divided by cos θ cos φ so that its vertical part is the
+/// fitted one. Commands are clamped to their bounds (the knots follow the clamped commands).
+///
+/// The paper suggests tracking the path with a closed-loop controller in simulation; an earlier
+/// version of this guess did that with a minimum-jerk profile and forward shooting, and it needed
+/// far more iterations than the paper's guess (MAZE 47.3 against 26.1): constant 4 s commands
+/// cannot follow a profile that rounds a sharp corner at speed, and forward shooting carried
+/// every miss into the next interval.
 pub fn tracking_guess(
     p: &VehicleParams,
     path: &[Vec3],
@@ -26,76 +53,247 @@ pub fn tracking_guess(
     substeps: usize,
     y0: &State,
 ) -> (Vec<Control>, Vec<State>) {
-    use crate::model::rk4_interval;
     let total = path_length(path);
-    let at = |s: f64| point_at_arc_length(path, s.min(total));
-    let profile = |t: f64| -> (Vec3, Vec3) {
-        let tau = (t / tf).clamp(0.0, 1.0);
-        let s = total * (10.0 * tau.powi(3) - 15.0 * tau.powi(4) + 6.0 * tau.powi(5));
-        let sd = total / tf * (30.0 * tau.powi(2) - 60.0 * tau.powi(3) + 30.0 * tau.powi(4));
-        let (pos, dir) = at(s);
-        (pos, dir * sd)
-    };
     let h = tf / n as f64;
+    let goal = point_at_arc_length(path, total).0.to_array();
+    let th = p.hover_thrust();
     let (lo, hi) = p.control_bounds();
-    let mut states = vec![*y0];
-    let mut controls = Vec::with_capacity(n);
-    let mut u = hover_control(p);
-    for i in 1..=n {
-        let (pt, vt) = profile(i as f64 * h);
-        let y = *states.last().expect("non-empty");
-        // Residual r = (p_end − p*, w (v_end − v*)), minimized over u with damping.
-        let w = 2.0;
-        for _ in 0..6 {
-            let r = rk4_interval(p, &y, &u, h, substeps);
-            let e = r.end();
-            let j = r.end_jacobian();
-            let res: [f64; 6] =
-                [e[0] - pt.x, e[1] - pt.y, e[2] - pt.z, w * (e[3] - vt.x), w * (e[4] - vt.y), w * (e[5] - vt.z)];
-            let jr = |row: usize, c: usize| if row < 3 { j.du[row][c] } else { w * j.du[row][c] };
-            // Normal equations (JᵀJ + μ I) δ = −Jᵀ r on the 3 commands, scaled so tilt and
-            // thrust weigh alike.
-            let scale = [1.0, 1.0, 10.0];
-            let mut a = [[0.0; 3]; 3];
-            let mut b = [0.0; 3];
-            for r6 in 0..6 {
-                for c in 0..3 {
-                    b[c] -= jr(r6, c) * scale[c] * res[r6];
-                    for d in 0..3 {
-                        a[c][d] += jr(r6, c) * scale[c] * jr(r6, d) * scale[d];
-                    }
-                }
-            }
-            for (c, row) in a.iter_mut().enumerate() {
-                row[c] += 1e-6 + 1e-3 * row[c];
-            }
-            let Some(delta) = solve3(a, b) else { break };
-            for c in 0..3 {
-                u[c] = (u[c] + delta[c] * scale[c]).clamp(lo[c], hi[c]);
+    let mut controls = vec![hover_control(p); n];
+    let mut knots = vec![*y0; n + 1];
+    // The sub-steps at which the fit samples each interval, the last being its end.
+    let samples = FIT_SAMPLES.min(substeps.max(1));
+    let at: Vec<usize> = (1..=samples).map(|j| (j * substeps.max(1)).div_ceil(samples)).collect();
+    for axis in 0..3 {
+        let lin = if axis < 2 {
+            AxisModel { k: p.gravity, tau: p.tau_att, damping: p.drag / p.mass }
+        } else {
+            AxisModel { k: 1.0 / p.mass, tau: p.tau_thr, damping: p.drag / p.mass }
+        };
+        let maps = lin.maps(h / substeps.max(1) as f64, &at);
+        let a0 = if axis < 2 { y0[6 + axis] } else { y0[9] - th };
+        let s0 = [y0[axis], y0[3 + axis], a0];
+        let reference = |i: usize, j: usize| {
+            let t = (i as f64 + at[j] as f64 / substeps.max(1) as f64) * h;
+            point_at_arc_length(path, total * (t / tf).min(1.0)).0.to_array()[axis]
+        };
+        let u = fit_axis(&maps, s0, [goal[axis], 0.0, 0.0], n, reference, FIT_EFFORT * W[axis]);
+        // Clamp, then fly the linear model with the clamped commands to place the knots.
+        let (phi, gam) = maps.last().expect("at least one sample");
+        let mut s = s0;
+        for i in 0..n {
+            let offset = if axis < 2 { 0.0 } else { th };
+            let cmd = if axis < 2 { u[i].clamp(lo[axis], hi[axis]) } else { u[i] };
+            s = apply(phi, gam, &s, cmd);
+            controls[i][axis] = cmd + offset;
+            knots[i + 1][axis] = s[0];
+            knots[i + 1][3 + axis] = s[1];
+            if axis < 2 {
+                knots[i + 1][6 + axis] = s[2];
+            } else {
+                knots[i + 1][9] = s[2] + offset;
             }
         }
-        let end = *rk4_interval(p, &y, &u, h, substeps).end();
-        controls.push(u);
-        states.push(end);
     }
-    (controls, states)
+    // The z fit is of the thrust's vertical part: tilt it back, within the thrust bound.
+    for i in 0..n {
+        let (u, y) = (&mut controls[i], &mut knots[i + 1]);
+        u[2] = (u[2] / (u[0].cos() * u[1].cos())).clamp(lo[2], hi[2]);
+        y[9] = (y[9] / (y[6].cos() * y[7].cos())).clamp(lo[2], hi[2]);
+        y[8] = y0[8];
+    }
+    (controls, knots)
 }
 
-/// Solves a 3 × 3 system by Cramer's rule; `None` when singular.
-fn solve3(a: [[f64; 3]; 3], b: [f64; 3]) -> Option<[f64; 3]> {
-    let det = |m: [[f64; 3]; 3]| {
-        m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
-            + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
-    };
-    let d = det(a);
-    if d.abs() < 1e-300 || !d.is_finite() {
-        return None;
+/// One axis of eq. 1 linearized about hover: p' = v, v' = k a − damping v, a' = (u − a)/τ.
+struct AxisModel {
+    k: f64,
+    tau: f64,
+    damping: f64,
+}
+
+/// A linear map s ↦ Φ s + Γ u of one axis's state (p, v, a) under a constant command u.
+type AxisMap = ([[f64; 3]; 3], [f64; 3]);
+
+impl AxisModel {
+    /// d(p, v, a)/dt.
+    fn derivative(&self, s: &[f64; 3], u: f64) -> [f64; 3] {
+        [s[1], self.k * s[2] - self.damping * s[1], (u - s[2]) / self.tau]
     }
-    Some(std::array::from_fn(|k| {
-        let mut m = a;
-        for r in 0..3 {
-            m[r][k] = b[r];
+
+    /// One RK4 step of `dt`: the solver's integrator on the linear model.
+    fn rk4(&self, s: &[f64; 3], u: f64, dt: f64) -> [f64; 3] {
+        let add = |a: &[f64; 3], b: &[f64; 3], q: f64| -> [f64; 3] { std::array::from_fn(|r| a[r] + q * b[r]) };
+        let k1 = self.derivative(s, u);
+        let k2 = self.derivative(&add(s, &k1, dt / 2.0), u);
+        let k3 = self.derivative(&add(s, &k2, dt / 2.0), u);
+        let k4 = self.derivative(&add(s, &k3, dt), u);
+        std::array::from_fn(|r| s[r] + dt / 6.0 * (k1[r] + 2.0 * k2[r] + 2.0 * k3[r] + k4[r]))
+    }
+
+    /// The maps from an interval's start to each of the sub-steps `at` (ascending), by RK4
+    /// steps of `dt` applied to the unit start states and to the unit command.
+    fn maps(&self, dt: f64, at: &[usize]) -> Vec<AxisMap> {
+        let mut cols = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [0.0; 3]];
+        let mut out = Vec::with_capacity(at.len());
+        let mut step = 0;
+        for &k in at {
+            while step < k {
+                for (c, col) in cols.iter_mut().enumerate() {
+                    *col = self.rk4(col, if c == 3 { 1.0 } else { 0.0 }, dt);
+                }
+                step += 1;
+            }
+            out.push((std::array::from_fn(|r| std::array::from_fn(|c| cols[c][r])), cols[3]));
         }
-        det(m) / d
-    }))
+        out
+    }
+}
+
+/// Φ s + Γ u.
+fn apply(phi: &[[f64; 3]; 3], gam: &[f64; 3], s: &[f64; 3], u: f64) -> [f64; 3] {
+    std::array::from_fn(|r| (0..3).map(|c| phi[r][c] * s[c]).sum::<f64>() + gam[r] * u)
+}
+
+/// The N commands of one axis minimizing Σ (p(sample) − reference)² + effort Σ u² subject to
+/// the flight ending at `end`. `maps[j]` takes an interval's start to its j-th sample (the last
+/// to its end); `reference(i, j)` is the path's coordinate there. With M = AᵀA + effort I and the
+/// end rows C u = e: u = M⁻¹(Aᵀb − Cᵀν), where (C M⁻¹ Cᵀ) ν = C M⁻¹ Aᵀb − e.
+fn fit_axis(
+    maps: &[AxisMap],
+    s0: [f64; 3],
+    end: [f64; 3],
+    n: usize,
+    reference: impl Fn(usize, usize) -> f64,
+    effort: f64,
+) -> Vec<f64> {
+    // The state at the start of interval i as base + Σ_c sens[c] u_c.
+    let mut base = s0;
+    let mut sens = vec![[0.0; 3]; n];
+    let mut normal = vec![0.0; n * n];
+    let mut rhs = vec![0.0; n];
+    let last = maps.len() - 1;
+    for i in 0..n {
+        for (j, (phi, gam)) in maps.iter().enumerate() {
+            if i + 1 == n && j == last {
+                break; // the end conditions fix the last point
+            }
+            let row: Vec<f64> = (0..n)
+                .map(|c| (0..3).map(|r| phi[0][r] * sens[c][r]).sum::<f64>() + if c == i { gam[0] } else { 0.0 })
+                .collect();
+            let target = reference(i, j) - (0..3).map(|r| phi[0][r] * base[r]).sum::<f64>();
+            for (a, &ra) in row.iter().enumerate().filter(|(_, r)| **r != 0.0) {
+                rhs[a] += ra * target;
+                for (b, &rb) in row.iter().enumerate() {
+                    normal[a * n + b] += ra * rb;
+                }
+            }
+        }
+        let (phi, gam) = &maps[last];
+        base = apply(phi, &[0.0; 3], &base, 0.0);
+        for (c, sc) in sens.iter_mut().enumerate() {
+            *sc = apply(phi, gam, sc, if c == i { 1.0 } else { 0.0 });
+        }
+    }
+    for a in 0..n {
+        normal[a * n + a] += effort;
+    }
+    let fallback = || vec![0.0; n];
+    let Some(l) = cholesky(normal, n) else { return fallback() };
+    let z = cholesky_solve(&l, rhs, n);
+    // X = M⁻¹ Cᵀ, column r for end row r (C's row r is sens[·][r]).
+    let x: Vec<Vec<f64>> = (0..3).map(|r| cholesky_solve(&l, sens.iter().map(|sc| sc[r]).collect(), n)).collect();
+    let dot = |r: usize, v: &[f64]| sens.iter().zip(v).map(|(sc, vi)| sc[r] * vi).sum::<f64>();
+    let schur: Vec<f64> = (0..3).flat_map(|r| (0..3).map(move |q| (r, q))).map(|(r, q)| dot(r, &x[q])).collect();
+    let resid: Vec<f64> = (0..3).map(|r| dot(r, &z) - (end[r] - base[r])).collect();
+    let Some(ls) = cholesky(schur, 3) else { return fallback() };
+    let nu = cholesky_solve(&ls, resid, 3);
+    (0..n).map(|c| z[c] - (0..3).map(|r| x[r][c] * nu[r]).sum::<f64>()).collect()
+}
+
+/// The lower Cholesky factor (row-major n × n) of a symmetric positive definite `a`; `None`
+/// when a pivot is not positive.
+fn cholesky(mut a: Vec<f64>, n: usize) -> Option<Vec<f64>> {
+    for j in 0..n {
+        let mut d = a[j * n + j];
+        for k in 0..j {
+            d -= a[j * n + k] * a[j * n + k];
+        }
+        if d.is_nan() || d <= 0.0 {
+            return None;
+        }
+        let d = d.sqrt();
+        a[j * n + j] = d;
+        for i in j + 1..n {
+            let mut v = a[i * n + j];
+            for k in 0..j {
+                v -= a[i * n + k] * a[j * n + k];
+            }
+            a[i * n + j] = v / d;
+        }
+    }
+    Some(a)
+}
+
+/// Solves L Lᵀ x = b for the factor of [`cholesky`].
+fn cholesky_solve(l: &[f64], mut b: Vec<f64>, n: usize) -> Vec<f64> {
+    for i in 0..n {
+        for k in 0..i {
+            b[i] -= l[i * n + k] * b[k];
+        }
+        b[i] /= l[i * n + i];
+    }
+    for i in (0..n).rev() {
+        for k in i + 1..n {
+            b[i] -= l[k * n + i] * b[k];
+        }
+        b[i] /= l[i * n + i];
+    }
+    b
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::{position, rk4_states};
+
+    /// Largest position defect of a guess under eq. 1: knot i against the flight from knot i − 1
+    /// with command i.
+    fn worst_defect(p: &VehicleParams, (u, y): &(Vec<Control>, Vec<State>), h: f64, substeps: usize) -> f64 {
+        (1..y.len())
+            .map(|i| {
+                let end = *rk4_states(p, &y[i - 1], &u[i - 1], h, substeps).last().unwrap();
+                (position(&end) - position(&y[i])).length()
+            })
+            .fold(0.0, f64::max)
+    }
+
+    #[test]
+    fn the_tracking_guess_nearly_flies_and_ends_in_a_hover_at_the_goal() {
+        let p = VehicleParams::default();
+        let path = [Vec3::new(1.0, 1.0, 1.0), Vec3::new(9.0, 1.0, 1.0), Vec3::new(9.0, 7.0, 2.0)];
+        let (n, tf, substeps) = (10, 40.0, 80);
+        let y0 = hover_state(&p, path[0].to_array(), 0.0);
+        let tracking = tracking_guess(&p, &path, n, tf, substeps, &y0);
+        let paper = arc_length_guess(&p, &path, n);
+        let (dt, dp) =
+            (worst_defect(&p, &tracking, tf / n as f64, substeps), worst_defect(&p, &paper, tf / n as f64, substeps));
+        assert!(dt < 0.05 * dp, "tracking guess defect {dt} m against the paper guess's {dp} m");
+        let (u, y) = &tracking;
+        let last = y[n];
+        let goal = hover_state(&p, path[2].to_array(), 0.0);
+        for k in 0..10 {
+            assert!((last[k] - goal[k]).abs() < 1e-6, "end state {k}: {} vs {}", last[k], goal[k]);
+        }
+        let (lo, hi) = p.control_bounds();
+        assert!(u.iter().all(|c| (0..3).all(|k| (lo[k]..=hi[k]).contains(&c[k]))));
+        // It follows the path: every knot within 0.3 m of it (the paper's knots lie on it).
+        for k in y {
+            let q = position(k);
+            let d = path
+                .windows(2)
+                .map(|w| crate::env::geometry::distance_to_segment(q, w[0], w[1]))
+                .fold(f64::INFINITY, f64::min);
+            assert!(d < 0.3, "knot {q:?} is {d} m from the path");
+        }
+    }
 }

@@ -431,23 +431,24 @@ fn acceptable_stops_still_face_the_verifier() {
     assert_eq!(p.status, PlanStatus::NotConverged);
 }
 
-/// MAZE seed 1 is one of the paper's "stuck crossing a wall" cases: in paper mode, from the
+/// MAZE seed 3 is one of the paper's "stuck crossing a wall" cases: in paper mode, from the
 /// tracking guess, a knot chord cuts a corner through a wall, its L_ref is that chord itself, distβ
 /// is 0 and the constraint gives no way out (the paper's Fig. 4), so the solver stops at once
-/// with the violation equal to d_min (from the paper's guess it converges, but the flown curve
-/// between knots is unsafe). The default (flown) constraints plan the same seed to a verified
-/// flight from either guess. Kept as the regression for that failure.
+/// with the violation equal to d_min. The default (flown) constraints plan the same seed to a
+/// verified flight from either guess. Kept as the regression for that failure (seed 1 was the
+/// case for the earlier minimum-jerk tracking guess; seeds 3, 6, 13, 20 and 32 of 1..40 are for
+/// the fitted one).
 #[test]
 fn a_seed_stuck_in_a_wall_in_paper_mode_plans_in_the_default_mode() {
     let mut s = Scenario::resolve("maze").unwrap();
-    let flown = hoverplan::plan::plan(&s, 1);
+    let flown = hoverplan::plan::plan(&s, 3);
     assert_eq!(flown.status, PlanStatus::Success, "{:?}", flown.message);
     s.settings.solver.fallback_guess = false;
     s.settings.solver.initial_guess = hoverplan::nlp::InitialGuess::Tracking;
-    let tracked = hoverplan::plan::plan(&s, 1);
+    let tracked = hoverplan::plan::plan(&s, 3);
     assert_eq!(tracked.status, PlanStatus::Success, "{:?}", tracked.message);
     s.settings.solver.collision = hoverplan::nlp::CollisionMode::Paper;
-    let paper = hoverplan::plan::plan(&s, 1);
+    let paper = hoverplan::plan::plan(&s, 3);
     assert_ne!(paper.status, PlanStatus::Success);
     assert!(
         (paper.solver.max_violation - s.settings.d_min).abs() < 1e-6,
@@ -459,15 +460,17 @@ fn a_seed_stuck_in_a_wall_in_paper_mode_plans_in_the_default_mode() {
 
 /// Some MAZE seeds stop with a knot across a wall from where its interval ended: each side's
 /// chords kept clear of the wall while the open defect between them tunnelled through it, and
-/// the line search found no way to close it (seed 153: infeasible from both guesses). The
-/// fallback attempt with rows on the gap segments plans it to a verified flight. At the large
-/// initial penalty of 100; seeds 15, 58, 66, 72, 74, 83 and 167 were such cases in earlier versions
+/// the line search found no way to close it (seed 153: infeasible from the paper's guess, and
+/// from the minimum-jerk tracking guess of earlier versions; the fitted one plans it, so the
+/// fallback guess is off here). The fallback attempt with rows on the gap segments plans it to a
+/// verified flight. At the large initial penalty of 100; seeds 15, 58, 66, 72, 74, 83 and 167 were such cases in earlier versions
 /// of the solver, and at the default penalty none of MAZE seeds 1..300 needs the gap rows: which
 /// seeds do changes with every change to the solver's path.
 #[test]
 fn a_knot_across_a_wall_from_its_interval_end_is_pulled_back() {
     let mut s = Scenario::resolve("maze").unwrap();
     s.settings.solver.penalty = 100.0;
+    s.settings.solver.fallback_guess = false;
     let p = plan(&s, 153);
     assert_eq!(p.status, PlanStatus::Success, "{:?}", p.message);
     assert!(p.verification.as_ref().unwrap().min_clearance >= s.settings.d_min);
@@ -477,13 +480,16 @@ fn a_knot_across_a_wall_from_its_interval_end_is_pulled_back() {
     assert_ne!(plan(&s, 153).status, PlanStatus::Success, "without the gap rows the seed fails");
 }
 
-/// CAVE seed 72 at the default small initial penalty drifts into the tube wall from both guesses,
-/// with and without gap rows (each attempt stops with a numerical error, a chord still 1.4 m
-/// deep); the last attempt, from the paper's guess at `fallback_penalty`, closes the defects
-/// first and plans it to a verified flight.
+/// CAVE seed 72 at the default small initial penalty drifts into the tube wall from the paper's
+/// guess, with and without gap rows (each attempt stops with a numerical error, a chord still
+/// deep in the wall); the last attempt, from the paper's guess at `fallback_penalty`, closes the
+/// defects first and plans it to a verified flight. The fitted tracking guess plans this seed
+/// at the small penalty (no seed of 1..100 needs the large penalty with it as the fallback), so
+/// the fallback guess is off here.
 #[test]
 fn the_large_penalty_attempt_rescues_a_seed_the_small_one_lets_into_a_wall() {
     let mut s = Scenario::resolve("cave").unwrap();
+    s.settings.solver.fallback_guess = false;
     let p = plan(&s, 72);
     assert_eq!(p.status, PlanStatus::Success, "{:?}", p.message);
     assert!(p.verification.as_ref().unwrap().min_clearance >= s.settings.d_min);
