@@ -169,8 +169,22 @@ const COLLAPSED_ITERATIONS: usize = 3;
 /// termination.
 const ACCEPTABLE_WINDOW: usize = 5;
 
+/// Defects all within this (m, or m/s, rad, N: the unscaled state units) enter the QP as hard
+/// equalities, without their ℓ1 slack pairs. The pairs guard against linearizations the trust
+/// region cannot satisfy; defects this small close within any trust region the solver keeps
+/// while it makes progress, and the QP is a third smaller without them: 2 · 10 N variables and
+/// as many rows fewer. Should the hard QP still fail, the iteration solves the elastic one.
+/// Timed in the same iterations (each QP solved both ways, interleaved), seeds 1..3: the hard
+/// QPs take 32–35 % less time, 11–20 ms per plan on MAZE, TWOSTOREY and CAVE (a seventh to a
+/// fifth of their QP time). `bench --seeds 1..100 --threads 2`: 100/100 on all four either way,
+/// iterations summed over attempts SIMPLE 13.3 → 12.8, MAZE 23.2 → 23.4, TWOSTOREY 12.7 → 12.7,
+/// CAVE 26.9 → 26.1; no QP fell back to the elastic one in MAZE, TWOSTOREY or CAVE seeds 1..5.
+/// 10⁻² took CAVE seeds 1..10 from 18.9 to 25.0 iterations.
+const HARD_DEFECTS: f64 = 1e-3;
+
 /// Builds the elastic QP in (d, s⁺, s⁻, t): min ½ dᵀHd + ∇Jᵀd + ρ Σ(s⁺ + s⁻ + t) subject to
-/// h + A d = s⁺ − s⁻, c + C d ≤ t, slacks ≥ 0, and the bounds within the trust region.
+/// h + A d = s⁺ − s⁻, c + C d ≤ t, slacks ≥ 0, and the bounds within the trust region. With
+/// `hard_defects`, h + A d = 0 instead and there are no s⁺, s⁻ (see [`HARD_DEFECTS`]).
 ///
 /// A collision row satisfied at x (c ≤ 0) is hard (c + C d ≤ 0, no t): d = 0 satisfies it, so
 /// the QP stays feasible. Its slack would only let the QP trade the clearance it already has
@@ -187,6 +201,7 @@ fn elastic_qp(
     bounds: (&[f64], &[f64]),
     trust: (&[f64], f64),
     rho: f64,
+    hard_defects: bool,
 ) -> Qp {
     let n = x.len();
     let (lo, hi) = bounds;
@@ -196,12 +211,13 @@ fn elastic_qp(
     // feasible without them, and each slack costs a variable and a row.
     let elastic = |c: &CollisionRow| c.value > 0.0;
     let mc = ev.collisions.iter().filter(|c| elastic(c)).count();
-    let (sp, sm, tc) = (n, n + me, n + 2 * me);
-    let nv = n + 2 * me + mc;
+    let ms = if hard_defects { 0 } else { me };
+    let (sp, sm, tc) = (n, n + ms, n + 2 * ms);
+    let nv = n + 2 * ms + mc;
     let mut qp = Qp { n: nv, q: vec![rho; nv], p: hess.to_vec(), ..Default::default() };
     qp.q[..n].copy_from_slice(&ev.cost_grad);
     qp.a_eq.extend(ev.defect_jac.iter().copied());
-    for r in 0..me {
+    for r in 0..ms {
         qp.a_eq.push((r, sp + r, -1.0));
         qp.a_eq.push((r, sm + r, 1.0));
     }
@@ -330,10 +346,18 @@ fn run(
         hess.extend(dynamics_curvature(tr, &x, &lambda, &along));
         hess.extend((0..n).map(|c| (c, c, set.regularization)));
         pr.hessian_s += t.elapsed().as_secs_f64();
-        let mut qp = elastic_qp(&ev, &hess, &x, (&lo, &hi), (&scales, radius), rho);
-        qp.time_limit = deadline.map(|d| d.saturating_duration_since(Instant::now()).as_secs_f64());
         let t = Instant::now();
-        let sol = qp_solver.solve(&qp);
+        // Hard defects when they are small, the elastic QP should that fail.
+        let tries: &[bool] = if ev.max_defect <= HARD_DEFECTS { &[true, false] } else { &[false] };
+        let mut sol = Err(super::qp::QpError(String::new()));
+        for &hard_defects in tries {
+            let mut qp = elastic_qp(&ev, &hess, &x, (&lo, &hi), (&scales, radius), rho, hard_defects);
+            qp.time_limit = deadline.map(|d| d.saturating_duration_since(Instant::now()).as_secs_f64());
+            sol = qp_solver.solve(&qp);
+            if sol.is_ok() || late() {
+                break;
+            }
+        }
         pr.qp_s += t.elapsed().as_secs_f64();
         let Ok(sol) = sol else {
             if late() {
@@ -527,4 +551,44 @@ fn hess_times(upper: &[(usize, usize, f64)], d: &[f64]) -> Vec<f64> {
         }
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::nlp::qp::ClarabelQp;
+
+    /// One defect h = 0.5 closed by the first of two variables (A = [1, 0]), no collision rows.
+    fn one_defect() -> Evaluation {
+        Evaluation {
+            cost_grad: vec![0.0, 0.0],
+            defects: vec![0.5],
+            defect_jac: vec![(0, 0, 1.0)],
+            max_defect: 0.5,
+            max_violation: 0.5,
+            l1_violation: 0.5,
+            ..Default::default()
+        }
+    }
+
+    #[test]
+    fn hard_defects_close_exactly_and_need_the_elastic_qp_when_the_trust_region_is_too_small() {
+        let ev = one_defect();
+        let hess = [(0, 0, 1.0), (1, 1, 1.0)];
+        let (x, lo, hi, scales) = ([0.0; 2], [-10.0; 2], [10.0; 2], [1.0; 2]);
+        let qp = |radius: f64, hard: bool| elastic_qp(&ev, &hess, &x, (&lo, &hi), (&scales, radius), 1.0, hard);
+        // Without the slack pair the QP has only d, and its step closes the defect.
+        let hard = qp(1.0, true);
+        assert_eq!(hard.n, 2);
+        let sol = ClarabelQp.solve(&hard).expect("solvable within the trust region");
+        assert!((sol.x[0] + 0.5).abs() < 1e-7, "{:?}", sol.x);
+        // A trust region of 0.1 cannot close 0.5: the hard QP is infeasible, the elastic one
+        // takes the largest step and carries the rest in its slacks.
+        assert!(ClarabelQp.solve(&qp(0.1, true)).is_err());
+        let elastic = qp(0.1, false);
+        assert_eq!(elastic.n, 4);
+        let sol = ClarabelQp.solve(&elastic).expect("the elastic QP always has a solution");
+        assert!((sol.x[0] + 0.1).abs() < 1e-6, "{:?}", sol.x);
+        assert!((sol.x[2] + sol.x[3] - 0.4).abs() < 1e-6, "slacks {:?}", &sol.x[2..]);
+    }
 }

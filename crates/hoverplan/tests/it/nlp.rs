@@ -358,10 +358,10 @@ fn a_collapsed_trust_region_far_from_feasible_ends_the_attempt() {
 #[test]
 fn seed_one_plans_match_their_committed_digests() {
     let expected: [(&str, u64); 4] = [
-        ("simple", 0x9c9f79a9e2bc0df9),
-        ("maze", 0x4acbf9b79cc688b0),
-        ("twostorey", 0x7b48d6e4da92ab7f),
-        ("cave", 0x518c70199d8fc5fd),
+        ("simple", 0x94ce6a18e60145fa),
+        ("maze", 0x901c3450e2b0a994),
+        ("twostorey", 0xd022f1152c20ad16),
+        ("cave", 0xc989c015048223ef),
     ];
     let mut got = Vec::new();
     for (name, want) in expected {
