@@ -39,6 +39,7 @@ const FIT_EFFORT: f64 = 1e-2;
 /// equalities, solved exactly through their Schur complement). The knots are that model's states, so an interval's defect is only eq. 1's
 /// nonlinearity; the thrust command is divided by cos θ cos φ so that its vertical part is the
 /// fitted one. Commands are clamped to their bounds (the knots follow the clamped commands).
+/// With fewer than three intervals (or should the fit fail) it is the paper's guess.
 ///
 /// The paper suggests tracking the path with a closed-loop controller in simulation; an earlier
 /// version of this guess did that with a minimum-jerk profile and forward shooting, and it needed
@@ -53,6 +54,10 @@ pub fn tracking_guess(
     substeps: usize,
     y0: &State,
 ) -> (Vec<Control>, Vec<State>) {
+    if n < 3 {
+        // Each axis's end state (position, velocity, attitude or thrust) takes three commands.
+        return arc_length_guess(p, path, n);
+    }
     let total = path_length(path);
     let h = tf / n as f64;
     let goal = point_at_arc_length(path, total).0.to_array();
@@ -76,7 +81,9 @@ pub fn tracking_guess(
             let t = (i as f64 + at[j] as f64 / substeps.max(1) as f64) * h;
             point_at_arc_length(path, total * (t / tf).min(1.0)).0.to_array()[axis]
         };
-        let u = fit_axis(&maps, s0, [goal[axis], 0.0, 0.0], n, reference, FIT_EFFORT * W[axis]);
+        let Some(u) = fit_axis(&maps, s0, [goal[axis], 0.0, 0.0], n, reference, FIT_EFFORT * W[axis]) else {
+            return arc_length_guess(p, path, n);
+        };
         // Clamp, then fly the linear model with the clamped commands to place the knots.
         let (phi, gam) = maps.last().expect("at least one sample");
         let mut s = s0;
@@ -155,7 +162,8 @@ fn apply(phi: &[[f64; 3]; 3], gam: &[f64; 3], s: &[f64; 3], u: f64) -> [f64; 3] 
 }
 
 /// The N commands of one axis minimizing Σ (p(sample) − reference)² + effort Σ u² subject to
-/// the flight ending at `end`. `maps[j]` takes an interval's start to its j-th sample (the last
+/// the flight ending at `end`; `None` when the normal equations or the end conditions' Schur
+/// complement are not definite (fewer than three intervals), or the result is not finite. `maps[j]` takes an interval's start to its j-th sample (the last
 /// to its end); `reference(i, j)` is the path's coordinate there. With M = AᵀA + effort I and the
 /// end rows C u = e: u = M⁻¹(Aᵀb − Cᵀν), where (C M⁻¹ Cᵀ) ν = C M⁻¹ Aᵀb − e.
 fn fit_axis(
@@ -165,7 +173,7 @@ fn fit_axis(
     n: usize,
     reference: impl Fn(usize, usize) -> f64,
     effort: f64,
-) -> Vec<f64> {
+) -> Option<Vec<f64>> {
     // The state at the start of interval i as base + Σ_c sens[c] u_c.
     let mut base = s0;
     let mut sens = vec![[0.0; 3]; n];
@@ -197,17 +205,17 @@ fn fit_axis(
     for a in 0..n {
         normal[a * n + a] += effort;
     }
-    let fallback = || vec![0.0; n];
-    let Some(l) = cholesky(normal, n) else { return fallback() };
+    let l = cholesky(normal, n)?;
     let z = cholesky_solve(&l, rhs, n);
     // X = M⁻¹ Cᵀ, column r for end row r (C's row r is sens[·][r]).
     let x: Vec<Vec<f64>> = (0..3).map(|r| cholesky_solve(&l, sens.iter().map(|sc| sc[r]).collect(), n)).collect();
     let dot = |r: usize, v: &[f64]| sens.iter().zip(v).map(|(sc, vi)| sc[r] * vi).sum::<f64>();
     let schur: Vec<f64> = (0..3).flat_map(|r| (0..3).map(move |q| (r, q))).map(|(r, q)| dot(r, &x[q])).collect();
     let resid: Vec<f64> = (0..3).map(|r| dot(r, &z) - (end[r] - base[r])).collect();
-    let Some(ls) = cholesky(schur, 3) else { return fallback() };
+    let ls = cholesky(schur, 3)?;
     let nu = cholesky_solve(&ls, resid, 3);
-    (0..n).map(|c| z[c] - (0..3).map(|r| x[r][c] * nu[r]).sum::<f64>()).collect()
+    let u: Vec<f64> = (0..n).map(|c| z[c] - (0..3).map(|r| x[r][c] * nu[r]).sum::<f64>()).collect();
+    u.iter().all(|v| v.is_finite()).then_some(u)
 }
 
 /// The lower Cholesky factor (row-major n × n) of a symmetric positive definite `a`; `None`
@@ -295,5 +303,17 @@ mod tests {
                 .fold(f64::INFINITY, f64::min);
             assert!(d < 0.3, "knot {q:?} is {d} m from the path");
         }
+    }
+
+    #[test]
+    fn too_few_intervals_to_end_at_rest_give_the_papers_guess() {
+        let p = VehicleParams::default();
+        let path = [Vec3::new(0.0, 0.0, 1.0), Vec3::new(3.0, 0.0, 1.0)];
+        let y0 = hover_state(&p, path[0].to_array(), 0.0);
+        for n in 1..=2 {
+            assert_eq!(tracking_guess(&p, &path, n, 8.0, 40, &y0), arc_length_guess(&p, &path, n), "N = {n}");
+        }
+        let (_, y) = tracking_guess(&p, &path, 3, 12.0, 40, &y0);
+        assert!((y[3][0] - 3.0).abs() < 1e-6, "three intervals end at the goal: {:?}", y[3]);
     }
 }
