@@ -193,8 +193,8 @@ pub struct SolverFlags {
     /// contact).
     #[arg(long, value_enum)]
     pub contact: Option<ContactArg>,
-    /// The NLP's first iterate: the paper's hover knots along the path, or a tracked
-    /// minimum-jerk profile.
+    /// The NLP's first iterate: the paper's hover knots along the path, or commands fitted to
+    /// fly the path at constant speed.
     #[arg(long, value_enum)]
     pub initial_guess: Option<GuessArg>,
     /// Worker threads (default: all cores). Plans are the same for any count.
@@ -238,7 +238,8 @@ pub enum ContactArg {
 pub enum GuessArg {
     /// Knots spread along the refined path by arc length, at hover (the paper's).
     Paper,
-    /// Minimum-jerk time-parametrization tracked by forward shooting.
+    /// The path at constant speed and the commands of the hover-linearized model that follow it
+    /// best, ending at rest at the goal: knots and commands nearly satisfy the dynamics.
     Tracking,
 }
 
