@@ -27,8 +27,34 @@ const FIT_SAMPLES: usize = 4;
 /// fit is insensitive to it; it keeps the normal equations definite.
 const FIT_EFFORT: f64 = 1e-2;
 
-/// A dynamically consistent guess: the refined path traversed at constant speed in tf (the
-/// paper's knots by arc length, now with times), and the N commands whose flight follows it best.
+/// Intervals over which the tracking guess's time-parametrization accelerates from rest at the
+/// start (and decelerates at the end) before and after its constant speed. `bench
+/// --initial-guess tracking --seeds 1..100 --threads 2`, mean iterations SIMPLE / MAZE /
+/// TWOSTOREY / CAVE: no ramp (constant speed from the first instant) 15.0 / 14.7 / 11.5 / 41.2,
+/// two intervals 13.9 / 17.3 / 13.7 / 23.2, three 14.0 / 16.7 / 13.7 / 25.8; 100/100 on all
+/// four in each. Without a ramp the fit cannot follow the start, and its first intervals'
+/// flight in CAVE's tube runs along the wall.
+const RAMP_INTERVALS: usize = 2;
+
+/// Arc length at time t along a path of length `total` flown in tf: constant acceleration over
+/// `ramp` s from rest, constant speed, constant deceleration over the last `ramp` s to rest.
+fn arc_length_at(t: f64, tf: f64, total: f64, ramp: f64) -> f64 {
+    let ramp = ramp.min(tf / 2.0);
+    let v = total / (tf - ramp);
+    let s = if ramp <= 0.0 {
+        v * t
+    } else if t <= ramp {
+        v * t * t / (2.0 * ramp)
+    } else if t >= tf - ramp {
+        total - v * (tf - t).powi(2) / (2.0 * ramp)
+    } else {
+        v * (t - ramp / 2.0)
+    };
+    s.clamp(0.0, total)
+}
+
+/// A dynamically consistent guess: the refined path traversed in tf at constant speed between a
+/// start and an end ramp ([`RAMP_INTERVALS`]), and the N commands whose flight follows it best.
 ///
 /// About hover, eq. 1 separates into three copies of one linear system, one per axis:
 /// p' = v, v' = k a − (C_D/m) v, a' = (u − a)/τ, where a is the pitch (x), the roll (y) or the
@@ -79,7 +105,7 @@ pub fn tracking_guess(
         let s0 = [y0[axis], y0[3 + axis], a0];
         let reference = |i: usize, j: usize| {
             let t = (i as f64 + at[j] as f64 / substeps.max(1) as f64) * h;
-            point_at_arc_length(path, total * (t / tf).min(1.0)).0.to_array()[axis]
+            point_at_arc_length(path, arc_length_at(t, tf, total, RAMP_INTERVALS as f64 * h)).0.to_array()[axis]
         };
         let Some(u) = fit_axis(&maps, s0, [goal[axis], 0.0, 0.0], n, reference, FIT_EFFORT * W[axis]) else {
             return arc_length_guess(p, path, n);
@@ -302,6 +328,27 @@ mod tests {
                 .map(|w| crate::env::geometry::distance_to_segment(q, w[0], w[1]))
                 .fold(f64::INFINITY, f64::min);
             assert!(d < 0.3, "knot {q:?} is {d} m from the path");
+        }
+    }
+
+    #[test]
+    fn the_time_parametrization_starts_and_ends_at_rest_and_covers_the_path() {
+        let (tf, total) = (40.0, 12.0);
+        for ramp in [0.0, 8.0, 20.0, 30.0] {
+            let s = |t: f64| arc_length_at(t, tf, total, ramp);
+            assert_eq!(s(0.0), 0.0);
+            assert!((s(tf) - total).abs() < 1e-12, "ramp {ramp}: ends at {}", s(tf));
+            let dt = 1e-4;
+            let mut last_speed = if ramp > 0.0 { 0.0 } else { total / tf };
+            for k in 1..400 {
+                let t = k as f64 * tf / 400.0;
+                let speed = (s(t + dt) - s(t - dt)) / (2.0 * dt);
+                assert!(speed >= 0.0 && (speed - last_speed).abs() < 0.05, "ramp {ramp}: speed jumps at {t}");
+                last_speed = speed;
+            }
+            if ramp > 0.0 {
+                assert!((s(dt) - s(0.0)) / dt < 1e-3, "ramp {ramp}: starts at rest");
+            }
         }
     }
 
