@@ -103,7 +103,11 @@ pub struct SolverSettings {
     pub collision: CollisionMode,
     /// The measure in contact: `guide` (the paper's distβ) or `depth`.
     pub contact: Contact,
-    /// The first iterate.
+    /// The first iterate: `tracking` by default (the paper's guess is its fallback).
+    /// `bench --seeds 1..100 --threads 2`, mean SQP iterations summed over attempts, paper's
+    /// guess first → tracking first: SIMPLE 12.8 → 13.9, MAZE 23.9 → 17.3 (fallback attempts in
+    /// 16 → 5 runs), TWOSTOREY 12.7 → 13.7, CAVE 24.5 → 23.2 (6 → 1), 100/100 on all four either
+    /// way; median J on CAVE 8 % lower, on MAZE 1 %.
     pub initial_guess: InitialGuess,
     /// When the solve from `initial_guess` gives no verified plan, solve once more from the
     /// other guess.
@@ -175,7 +179,7 @@ impl Default for SolverSettings {
             ipopt_options: BTreeMap::new(),
             collision: CollisionMode::Flown,
             contact: Contact::Guide,
-            initial_guess: InitialGuess::Paper,
+            initial_guess: InitialGuess::Tracking,
             fallback_guess: true,
             gap_fallback: true,
             max_iterations: 200,

@@ -340,6 +340,7 @@ fn grouped_chord_tests_change_no_evaluation() {
 fn a_collapsed_trust_region_far_from_feasible_ends_the_attempt() {
     let mut s = Scenario::resolve("maze").unwrap();
     s.settings.solver.penalty = 100.0;
+    s.settings.solver.initial_guess = hoverplan::nlp::InitialGuess::Paper;
     let (_, r) = find_path(&s, 62);
     let (tr, x0) = transcription(&s, &r.unwrap().refined);
     let rep = solve(&tr, &x0, &s.settings.solver, &mut ClarabelQp);
@@ -358,10 +359,10 @@ fn a_collapsed_trust_region_far_from_feasible_ends_the_attempt() {
 #[test]
 fn seed_one_plans_match_their_committed_digests() {
     let expected: [(&str, u64); 4] = [
-        ("simple", 0x94ce6a18e60145fa),
-        ("maze", 0x901c3450e2b0a994),
-        ("twostorey", 0xd022f1152c20ad16),
-        ("cave", 0xc989c015048223ef),
+        ("simple", 0x9334b49da65033e1),
+        ("maze", 0x74eb6585d01eb493),
+        ("twostorey", 0xbbec73f42f45739d),
+        ("cave", 0x23ee2fa06bc89940),
     ];
     let mut got = Vec::new();
     for (name, want) in expected {
@@ -470,6 +471,7 @@ fn a_seed_stuck_in_a_wall_in_paper_mode_plans_in_the_default_mode() {
 fn a_knot_across_a_wall_from_its_interval_end_is_pulled_back() {
     let mut s = Scenario::resolve("maze").unwrap();
     s.settings.solver.penalty = 100.0;
+    s.settings.solver.initial_guess = hoverplan::nlp::InitialGuess::Paper;
     s.settings.solver.fallback_guess = false;
     let p = plan(&s, 153);
     assert_eq!(p.status, PlanStatus::Success, "{:?}", p.message);
@@ -489,6 +491,7 @@ fn a_knot_across_a_wall_from_its_interval_end_is_pulled_back() {
 #[test]
 fn the_large_penalty_attempt_rescues_a_seed_the_small_one_lets_into_a_wall() {
     let mut s = Scenario::resolve("cave").unwrap();
+    s.settings.solver.initial_guess = hoverplan::nlp::InitialGuess::Paper;
     s.settings.solver.fallback_guess = false;
     let p = plan(&s, 72);
     assert_eq!(p.status, PlanStatus::Success, "{:?}", p.message);

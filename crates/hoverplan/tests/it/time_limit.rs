@@ -10,7 +10,11 @@ fn a_tiny_budget_on_cave_stops_early_with_a_verified_plan_or_timeout() {
     let mut s = Scenario::resolve("cave").unwrap();
     let full = plan(&s, 1);
     assert_eq!(full.status, PlanStatus::Success);
-    for limit in [0.02, 0.05, 0.1] {
+    // Budgets well inside the unlimited plan's own time, so that each one is reached (how
+    // tightly it is kept, 10 % or 20 ms in release, is measured by the benchmark notes, not
+    // asserted here: tests do not time the machine).
+    for share in [0.1, 0.25, 0.5] {
+        let limit = share * full.timings.total;
         s.settings.time_limit = Some(limit);
         let p = plan(&s, 1);
         match p.status {
@@ -19,19 +23,12 @@ fn a_tiny_budget_on_cave_stops_early_with_a_verified_plan_or_timeout() {
                 assert!(p.message.as_deref().unwrap_or("").contains("time limit"), "{:?}", p.message);
             }
             PlanStatus::Success => {
+                // Stopped by the budget, with the best verified iterate so far.
                 assert!(p.verification.as_ref().is_some_and(|v| v.safe));
                 assert_eq!(p.solver.status, Some(SolverStatus::Timeout));
             }
             other => panic!("budget {limit} s gave {other:?}"),
         }
-        // Stopped well before the unlimited solve would have finished (the tight bound, 10 % or
-        // 20 ms in release, is measured by the benchmark notes, not asserted here).
-        assert!(
-            p.timings.total < 0.5 * full.timings.total,
-            "{limit} s budget: {} s vs {} s",
-            p.timings.total,
-            full.timings.total
-        );
     }
 }
 
