@@ -225,8 +225,25 @@ pub fn fly(scenario: &Scenario, seed: u64, opt: &FlyOptions) -> Flight {
         let resumed = resume.take().filter(|r: &Resume| r.continues(&y, &yf)).map(|r| r.state);
         let was_resumed = resumed.is_some();
         let budget = timing.next(opt);
-        let (status, iterations, last) =
-            replan(scenario, &y, &yf, &held, &guide, (n, h, substeps), budget, opt, &refined, resumed.as_ref());
+        // After a failed replan at a hover, the next starts at the planner's large
+        // `fallback_penalty`: from the same hover the same small-penalty solve tends to fail the
+        // same way (a numerical error) until ten in a row end the flight. `fly <name> --seeds
+        // 1..10 --threads 1 --replan-iterations 2` (deterministic): SIMPLE, MAZE, TWOSTOREY,
+        // CAVE reached 9, 9, 9, 10 of 10 without it, 10, 10, 9, 10 with it; with the adaptive
+        // budget on a loaded machine 78/80 flights without, 80/80 with.
+        let rescue = held.is_empty() && failures > 0;
+        let (status, iterations, last) = replan(
+            scenario,
+            &y,
+            &yf,
+            &held,
+            &guide,
+            (n, h, substeps),
+            (budget, rescue),
+            opt,
+            &refined,
+            resumed.as_ref(),
+        );
         let solve_s = t.elapsed().as_secs_f64();
         timing.record(solve_s, iterations);
         resume = last.map(|state| Resume { y, yf, state });
@@ -322,7 +339,7 @@ fn replan(
     held: &[Control],
     guide: &[Vec3],
     (n, h, substeps): (usize, f64, usize),
-    budget: f64,
+    (budget, rescue): (f64, bool),
     opt: &FlyOptions,
     refined: &[Vec3],
     resume: Option<&SqpState>,
@@ -348,6 +365,9 @@ fn replan(
     let deadline = Instant::now() + Duration::from_secs_f64(budget);
     let mut solver = set.solver.clone();
     solver.penalty = opt.replan_penalty.unwrap_or(solver.penalty);
+    if rescue && set.solver.fallback_penalty > 0.0 {
+        solver.penalty = set.solver.fallback_penalty;
+    }
     if let Some(k) = opt.replan_iterations {
         solver.max_iterations = k.max(1);
     }

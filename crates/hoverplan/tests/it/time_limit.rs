@@ -89,3 +89,25 @@ fn replans_cut_to_two_iterations_resume_and_reach_the_goal() {
     assert!(rep.safe, "the whole flight fails verification: {rep:?}");
     assert_eq!(fly(&s, 1, &opt).controls, f.controls, "same seed, same flight");
 }
+
+/// At two SQP iterations per replan, SIMPLE seed 1 comes to a sub-goal hover from which every
+/// replan at the plan's small penalty stops with a numerical error, the same way each time, and
+/// the flight gave up after ten. A replan after a failure at a hover starts at the large
+/// `fallback_penalty` instead (the planner's own last resort), and the flight reaches its goal.
+#[test]
+fn a_replan_after_a_failure_at_a_hover_takes_the_large_penalty() {
+    use hoverplan::plan::{fly, FlyOptions};
+    let mut s = Scenario::resolve("simple").unwrap();
+    let opt = FlyOptions {
+        replan_budget: 60.0,
+        budget_iterations: None,
+        replan_iterations: Some(2),
+        ..FlyOptions::default()
+    };
+    let f = fly(&s, 1, &opt);
+    assert!(f.reached, "{:?}", f.message);
+    s.settings.solver.fallback_penalty = 0.0;
+    let without = fly(&s, 1, &opt);
+    assert!(!without.reached, "without the large penalty the flight should stop at a hover");
+    assert!(without.message.as_deref().unwrap_or("").contains("ten replans"), "{:?}", without.message);
+}
