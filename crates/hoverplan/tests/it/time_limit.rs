@@ -64,20 +64,26 @@ fn receding_horizon_flights_reach_the_goal_holding_hover_terminated_plans() {
     }
 }
 
+/// Replans capped at two SQP iterations, with a wall-clock bound no replan reaches: flights
+/// that are the same on any machine.
+fn two_iterations_per_replan() -> hoverplan::plan::FlyOptions {
+    hoverplan::plan::FlyOptions {
+        replan_budget: 60.0,
+        budget_iterations: None,
+        replan_iterations: Some(2),
+        ..hoverplan::plan::FlyOptions::default()
+    }
+}
+
 /// A replan cut short (here by an iteration cap, the deterministic counterpart of the time
 /// budget) still flies when its commands verify, and the next replan resumes its solve while
 /// the vehicle holds its hover: two SQP iterations per replan still bring MAZE to its goal.
 #[test]
 fn replans_cut_to_two_iterations_resume_and_reach_the_goal() {
-    use hoverplan::plan::{fly, FlyOptions};
+    use hoverplan::plan::fly;
     use hoverplan::verify::verify;
     let s = Scenario::resolve("maze").unwrap();
-    let opt = FlyOptions {
-        replan_budget: 60.0,
-        budget_iterations: None,
-        replan_iterations: Some(2),
-        ..FlyOptions::default()
-    };
+    let opt = two_iterations_per_replan();
     let f = fly(&s, 1, &opt);
     assert!(f.reached, "{:?}", f.message);
     assert!(f.replans.iter().all(|r| r.iterations <= 2));
@@ -96,14 +102,9 @@ fn replans_cut_to_two_iterations_resume_and_reach_the_goal() {
 /// `fallback_penalty` instead (the planner's own last resort), and the flight reaches its goal.
 #[test]
 fn a_replan_after_a_failure_at_a_hover_takes_the_large_penalty() {
-    use hoverplan::plan::{fly, FlyOptions};
+    use hoverplan::plan::fly;
     let mut s = Scenario::resolve("simple").unwrap();
-    let opt = FlyOptions {
-        replan_budget: 60.0,
-        budget_iterations: None,
-        replan_iterations: Some(2),
-        ..FlyOptions::default()
-    };
+    let opt = two_iterations_per_replan();
     let f = fly(&s, 1, &opt);
     assert!(f.reached, "{:?}", f.message);
     s.settings.solver.fallback_penalty = 0.0;
