@@ -347,16 +347,16 @@ fn run(
         hess.extend((0..n).map(|c| (c, c, set.regularization)));
         pr.hessian_s += t.elapsed().as_secs_f64();
         let t = Instant::now();
-        // Hard defects when they are small, the elastic QP should that fail.
-        let tries: &[bool] = if ev.max_defect <= HARD_DEFECTS { &[true, false] } else { &[false] };
-        let mut sol = Err(super::qp::QpError(String::new()));
-        for &hard_defects in tries {
+        let mut solve_qp = |hard_defects: bool| {
             let mut qp = elastic_qp(&ev, &hess, &x, (&lo, &hi), (&scales, radius), rho, hard_defects);
             qp.time_limit = deadline.map(|d| d.saturating_duration_since(Instant::now()).as_secs_f64());
-            sol = qp_solver.solve(&qp);
-            if sol.is_ok() || late() {
-                break;
-            }
+            qp_solver.solve(&qp)
+        };
+        // Hard defects when they are small, the elastic QP should that fail.
+        let hard = ev.max_defect <= HARD_DEFECTS;
+        let mut sol = solve_qp(hard);
+        if hard && sol.is_err() && !late() {
+            sol = solve_qp(false);
         }
         pr.qp_s += t.elapsed().as_secs_f64();
         let Ok(sol) = sol else {
