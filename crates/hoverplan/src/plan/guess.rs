@@ -62,9 +62,9 @@ fn arc_length_at(t: f64, tf: f64, total: f64, ramp: f64) -> f64 {
 /// linear in the interval's start state and command, so each axis is a least-squares problem in
 /// its N commands: the flown position at [`FIT_SAMPLES`] points per interval against the path,
 /// plus a small effort term ([`FIT_EFFORT`]), subject to ending at rest at the goal (three
-/// equalities, solved exactly through their Schur complement). The knots are that model's states, so an interval's defect is only eq. 1's
-/// nonlinearity; the thrust command is divided by cos θ cos φ so that its vertical part is the
-/// fitted one. Commands are clamped to their bounds (the knots follow the clamped commands).
+/// equalities, solved exactly through their Schur complement). The knots are that model's
+/// states, so an interval's defect is only eq. 1's nonlinearity; the thrust command is divided
+/// by cos θ cos φ so that its vertical part is the fitted one. Commands are clamped to their bounds (the knots follow the clamped commands).
 /// With fewer than three intervals (or should the fit fail) it is the paper's guess.
 ///
 /// The paper suggests tracking the path with a closed-loop controller in simulation; an earlier
@@ -91,30 +91,39 @@ pub fn tracking_guess(
     let (lo, hi) = p.control_bounds();
     let mut controls = vec![hover_control(p); n];
     let mut knots = vec![*y0; n + 1];
-    // The sub-steps at which the fit samples each interval, the last being its end.
-    let samples = FIT_SAMPLES.min(substeps.max(1));
-    let at: Vec<usize> = (1..=samples).map(|j| (j * substeps.max(1)).div_ceil(samples)).collect();
+    // The sub-steps at which the fit samples each interval, the last being its end, and the
+    // path's point at each (the same for all three axes).
+    let substeps = substeps.max(1);
+    let samples = FIT_SAMPLES.min(substeps);
+    let at: Vec<usize> = (1..=samples).map(|j| (j * substeps).div_ceil(samples)).collect();
+    let targets: Vec<Vec<[f64; 3]>> = (0..n)
+        .map(|i| {
+            at.iter()
+                .map(|&k| {
+                    let t = (i as f64 + k as f64 / substeps as f64) * h;
+                    point_at_arc_length(path, arc_length_at(t, tf, total, RAMP_INTERVALS as f64 * h)).0.to_array()
+                })
+                .collect()
+        })
+        .collect();
     for axis in 0..3 {
         let lin = if axis < 2 {
             AxisModel { k: p.gravity, tau: p.tau_att, damping: p.drag / p.mass }
         } else {
             AxisModel { k: 1.0 / p.mass, tau: p.tau_thr, damping: p.drag / p.mass }
         };
-        let maps = lin.maps(h / substeps.max(1) as f64, &at);
+        let maps = lin.maps(h / substeps as f64, &at);
         let a0 = if axis < 2 { y0[6 + axis] } else { y0[9] - th };
         let s0 = [y0[axis], y0[3 + axis], a0];
-        let reference = |i: usize, j: usize| {
-            let t = (i as f64 + at[j] as f64 / substeps.max(1) as f64) * h;
-            point_at_arc_length(path, arc_length_at(t, tf, total, RAMP_INTERVALS as f64 * h)).0.to_array()[axis]
-        };
+        let reference = |i: usize, j: usize| targets[i][j][axis];
         let Some(u) = fit_axis(&maps, s0, [goal[axis], 0.0, 0.0], n, reference, FIT_EFFORT * W[axis]) else {
             return arc_length_guess(p, path, n);
         };
         // Clamp, then fly the linear model with the clamped commands to place the knots.
         let (phi, gam) = maps.last().expect("at least one sample");
+        let offset = if axis < 2 { 0.0 } else { th };
         let mut s = s0;
         for i in 0..n {
-            let offset = if axis < 2 { 0.0 } else { th };
             let cmd = if axis < 2 { u[i].clamp(lo[axis], hi[axis]) } else { u[i] };
             s = apply(phi, gam, &s, cmd);
             controls[i][axis] = cmd + offset;
