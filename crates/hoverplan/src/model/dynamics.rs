@@ -96,6 +96,11 @@ pub fn position(y: &State) -> crate::env::Vec3 {
     crate::env::Vec3::new(y[0], y[1], y[2])
 }
 
+/// The speed |(v_x, v_y, v_z)| of a state.
+pub fn speed(y: &State) -> f64 {
+    (y[3] * y[3] + y[4] * y[4] + y[5] * y[5]).sqrt()
+}
+
 /// The hover state at `pos` with yaw `psi`: at rest, level, thrust m g.
 pub fn hover_state(p: &VehicleParams, pos: [f64; 3], psi: f64) -> State {
     [pos[0], pos[1], pos[2], 0.0, 0.0, 0.0, 0.0, 0.0, psi, p.hover_thrust()]

@@ -9,7 +9,7 @@ mod dynamics;
 mod params;
 mod rk4;
 
-pub use dynamics::{derivative, derivative_jacobians, hover_control, hover_state, position, Control, State};
+pub use dynamics::{derivative, derivative_jacobians, hover_control, hover_state, position, speed, Control, State};
 pub use dynamics::{NU, NY};
 pub use params::{IntegratorSettings, ModelError, VehicleParams};
 pub use rk4::{

@@ -6,7 +6,7 @@
 
 use super::{arc_length_guess, transcription_of};
 use crate::env::Vec3;
-use crate::model::{hover_control, hover_state, position, rk4_states, Control, State, VehicleParams};
+use crate::model::{hover_control, hover_state, position, rk4_states, speed, Control, State, VehicleParams};
 use crate::nlp::{solve_configured_from, SolverStatus, SqpState};
 use crate::roadmap::{find_path, path_length, point_at_arc_length};
 use crate::scenario::Scenario;
@@ -209,9 +209,7 @@ pub fn fly(scenario: &Scenario, seed: u64, opt: &FlyOptions) -> Flight {
     for _ in 0..opt.max_replans {
         let y = *flight.states.last().expect("non-empty");
         let t_now = flight.controls.len() as f64 * h;
-        if (position(&y) - goal).length() <= END_POS_TOL
-            && (y[3] * y[3] + y[4] * y[4] + y[5] * y[5]).sqrt() <= END_VEL_TOL
-        {
+        if (position(&y) - goal).length() <= END_POS_TOL && speed(&y) <= END_VEL_TOL {
             flight.reached = true;
             return flight;
         }
@@ -425,10 +423,8 @@ mod tests {
         let p = VehicleParams::default();
         let hover = hover_state(&p, [1.0, 2.0, 3.0], 0.0);
         assert!(holds_hover(&p, &hover));
-        let speed_after_a_second = |y: &State| {
-            let end = *verify::dense_rollout(&p, y, &[hover_control(&p)], 1.0).last().unwrap();
-            (end[3] * end[3] + end[4] * end[4] + end[5] * end[5]).sqrt()
-        };
+        let speed_after_a_second =
+            |y: &State| speed(verify::dense_rollout(&p, y, &[hover_control(&p)], 1.0).last().unwrap());
         let (tilt, thrust) = hover_tolerances(&p);
         for k in [6, 7] {
             let mut y = hover;

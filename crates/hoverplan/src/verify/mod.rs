@@ -8,7 +8,7 @@ mod plan_file;
 pub use plan_file::{PlanFile, PlanFileError, PlanRoadmap, PlanScenario};
 
 use crate::env::{Environment, Vec3};
-use crate::model::{position, rk4_step, Control, State, VehicleParams};
+use crate::model::{position, rk4_step, speed, Control, State, VehicleParams};
 use serde::Serialize;
 
 /// Integration step of the verifier, s.
@@ -140,7 +140,7 @@ pub fn verify(
     }
     let end = states.last().expect("non-empty");
     let end_position_error = (position(end) - Vec3::from(goal)).length();
-    let end_speed = (end[3] * end[3] + end[4] * end[4] + end[5] * end[5]).sqrt();
+    let end_speed = speed(end);
     let safe = min_clearance >= d_min
         && worst.0 <= 1e-9
         && end_position_error <= END_POS_TOL
