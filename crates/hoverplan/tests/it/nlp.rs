@@ -464,9 +464,10 @@ fn a_seed_stuck_in_a_wall_in_paper_mode_plans_in_the_default_mode() {
 /// the line search found no way to close it (seed 153: infeasible from the paper's guess, and
 /// from the minimum-jerk tracking guess of earlier versions; the fitted one plans it, so the
 /// fallback guess is off here). The fallback attempt with rows on the gap segments plans it to a
-/// verified flight. At the large initial penalty of 100; seeds 15, 58, 66, 72, 74, 83 and 167 were such cases in earlier versions
-/// of the solver, and at the default penalty none of MAZE seeds 1..300 needs the gap rows: which
-/// seeds do changes with every change to the solver's path.
+/// verified flight. At the large initial penalty of 100; seeds 15, 58, 66, 72, 74, 83 and 167
+/// were such cases in earlier versions of the solver, and at the default penalty none of MAZE
+/// seeds 1..300 needs the gap rows: which seeds do changes with every change to the solver's
+/// path.
 #[test]
 fn a_knot_across_a_wall_from_its_interval_end_is_pulled_back() {
     let mut s = Scenario::resolve("maze").unwrap();
