@@ -188,9 +188,9 @@ pub struct SolverFlags {
     /// Collision constraints on the flown curve (sub-step chords) or, as in the paper, on knot chords.
     #[arg(long, value_enum)]
     pub collision: Option<CollisionArg>,
-    /// What the collision constraint measures on a segment in contact with the mesh: the
-    /// paper's distβ toward a guide segment, or the penetration depth (continuous across
-    /// contact).
+    /// What the collision constraint measures on a segment in contact with the mesh: the depth
+    /// plus the paper's distβ toward a guide segment faded in over the first millimetre (the
+    /// default, continuous across contact), the paper's distβ alone, or the depth alone.
     #[arg(long, value_enum)]
     pub contact: Option<ContactArg>,
     /// The NLP's first iterate: the paper's hover knots along the path, or commands fitted to
@@ -227,6 +227,9 @@ pub enum SolverArg {
 /// Contact measures.
 #[derive(Debug, Clone, Copy, ValueEnum)]
 pub enum ContactArg {
+    /// −(depth + min(1, depth / 1 mm) · distβ): guide's pull faded in over the first millimetre
+    /// of depth, continuous across contact (the default).
+    GuideRamp,
     /// −distβ: the midpoint's distance to L_ref or the nearest refined-path segment (the paper's).
     Guide,
     /// −depth: how far the segment must move to stop crossing each triangle.

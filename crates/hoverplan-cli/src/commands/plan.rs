@@ -32,6 +32,7 @@ pub fn apply_overrides(s: &mut Scenario, flags: &SolverFlags) -> anyhow::Result<
     }
     if let Some(c) = flags.contact {
         s.settings.solver.contact = match c {
+            ContactArg::GuideRamp => Contact::GuideRamp,
             ContactArg::Guide => Contact::Guide,
             ContactArg::Depth => Contact::Depth,
         };

@@ -22,6 +22,13 @@ pub enum Contact {
     /// (L_ref in paper mode; the nearest refined-path segment in flown mode). It jumps at
     /// contact, and in paper mode vanishes when the midpoint lies on L_ref (its Fig. 4).
     Guide,
+    /// −(depth + min(1, depth / 1 mm) · distβ): the pull of `guide` toward L_ref, faded in over
+    /// the first millimetre of the segment's deepest crossing, plus that depth (`depth`'s
+    /// measure). Continuous across contact, where both terms start at 0, and never without a
+    /// direction out, even where the midpoint lies on L_ref; the depth is per triangle, so
+    /// open soups work as well as closed meshes (`nlp::transcription::RAMP_DEPTH`).
+    #[serde(rename = "guide-ramp")]
+    GuideRamp,
     /// −depth: how far the segment must move to stop crossing each triangle it crosses (its
     /// nearer end point back to the plane, or the crossing point out through an edge).
     /// Continuous across contact, never without a direction out; per triangle, so open soups
@@ -101,7 +108,7 @@ pub struct SolverSettings {
     pub ipopt_options: BTreeMap<String, IpoptOption>,
     /// Collision constraint placement.
     pub collision: CollisionMode,
-    /// The measure in contact: `guide` (the paper's distβ) or `depth`.
+    /// The measure in contact: `guide-ramp` (default), `guide` (the paper's distβ) or `depth`.
     pub contact: Contact,
     /// The first iterate: `tracking` by default (the paper's guess is its fallback).
     /// `bench --seeds 1..100 --threads 2`, mean SQP iterations summed over attempts, paper's
@@ -178,7 +185,7 @@ impl Default for SolverSettings {
             ipopt_hessian: IpoptHessian::Dynamics,
             ipopt_options: BTreeMap::new(),
             collision: CollisionMode::Flown,
-            contact: Contact::Guide,
+            contact: Contact::GuideRamp,
             initial_guess: InitialGuess::Tracking,
             fallback_guess: true,
             gap_fallback: true,

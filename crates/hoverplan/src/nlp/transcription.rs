@@ -80,6 +80,34 @@ fn prune_parallel(mut rows: Vec<CollisionRow>) -> Vec<CollisionRow> {
     kept.into_iter().map(|(r, _)| r).collect()
 }
 
+/// The depth over which [`guide_ramp`] fades distβ in, m. The sub-step chords are a few
+/// centimetres long, so a chord's depth through a wall is at most half that, and most chords in
+/// contact are far shallower: the pull must be nearly whole within a millimetre or two.
+/// `hoverplan bench --scenarios maze --seeds 1..100 --threads 2` (the only world whose plans
+/// meet contact often): 0.5 mm 100/100 with 4 fallback guesses, 1 mm 100/100 with 4, 2 mm
+/// 100/100 with 7, 3 mm 100/100 with 11, 5 mm 91/100 with 25; `guide` (the jump) 100/100 with
+/// 5.
+pub const RAMP_DEPTH: f64 = 1e-3;
+
+/// The `guide-ramp` contact measure, m, with its gradient (∂/∂a, ∂/∂b): depth + χ distβ with
+/// χ = min(1, depth / [`RAMP_DEPTH`]), from distβ and the deepest crossing (`None`: touching
+/// without crossing, depth 0), each with its gradient. At contact both terms are 0, so the
+/// constraint meets the clear side's d − distα continuously; inside, the depth's gradient is
+/// never zero, so there is a direction out even where distβ's vanishes (the paper's Fig. 4).
+pub fn guide_ramp(beta: (f64, Vec3, Vec3), depth: Option<(f64, Vec3, Vec3)>) -> (f64, Vec3, Vec3) {
+    let (db, ba, bb) = beta;
+    let Some((d, da, dbb)) = depth else {
+        return (0.0, Vec3::ZERO, Vec3::ZERO);
+    };
+    if d >= RAMP_DEPTH {
+        return (d + db, da + ba, dbb + bb);
+    }
+    let chi = d / RAMP_DEPTH;
+    // ∂(χ distβ) = χ ∂distβ + distβ ∂depth / RAMP_DEPTH.
+    let w = 1.0 + db / RAMP_DEPTH;
+    (d + chi * db, da * w + ba * chi, dbb * w + bb * chi)
+}
+
 /// c = d − distα and its gradient for a closest pair clear of the mesh.
 fn clear_piece(c: &SegmentClearance, d_req: f64) -> (f64, Vec3, Vec3) {
     let (ga, gb) = c.gradient();
@@ -343,8 +371,8 @@ impl Transcription<'_> {
     }
 
     /// c and its gradient (∂/∂a, ∂/∂b) for segment `ab` of interval i whose closest pair with
-    /// the mesh is `c`: d − distα when clear; in contact, d + distβ (`guide`) or d + the
-    /// deepest crossing's depth (`depth`).
+    /// the mesh is `c`: d − distα when clear; in contact, d + distβ (`guide`), d + the deepest
+    /// crossing's depth (`depth`), or d + the ramp of both (`guide-ramp`, [`guide_ramp`]).
     pub(super) fn segment_piece(
         &self,
         i: usize,
@@ -367,6 +395,12 @@ impl Transcription<'_> {
                 // Touching without crossing: depth 0.
                 None => (d_req, Vec3::ZERO, Vec3::ZERO),
             },
+            Contact::GuideRamp => {
+                let (ra, rb) = self.contact_ref(i, a, b);
+                let depth = self.env.segment_depth(a, b).map(|(d, ga, gb, _)| (d, ga, gb));
+                let (v, ga, gb) = guide_ramp(dist_beta(a, b, ra, rb), depth);
+                (d_req + v, ga, gb)
+            }
         }
     }
 
@@ -594,7 +628,7 @@ impl Transcription<'_> {
                             // of the flown path and would only get in the way.
                             continue;
                         }
-                        if in_contact && self.contact == Contact::Guide {
+                        if in_contact && matches!(self.contact, Contact::Guide | Contact::GuideRamp) {
                             let (v, ga, gb) = self.segment_piece(i, &near[0].1, d_req, a, b);
                             cands.push((u64::from(u32::MAX) + ka as u64, ka, kb, v, ga, gb));
                         } else {
@@ -660,5 +694,58 @@ impl Transcription<'_> {
         }
         ev.max_violation = ev.max_defect.max(ev.max_collision);
         ev
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::env::geometry::crossing_depth;
+
+    /// The ramp measure of a segment against one triangle and a reference segment.
+    fn ramp(a: Vec3, b: Vec3) -> (f64, Vec3, Vec3) {
+        let tri = [Vec3::new(-1.0, -1.0, 0.0), Vec3::new(3.0, -1.0, 0.0), Vec3::new(-1.0, 3.0, 0.0)];
+        let (ra, rb) = (Vec3::new(-1.0, 0.0, -0.5), Vec3::new(2.0, 0.0, -0.5));
+        guide_ramp(dist_beta(a, b, ra, rb), crossing_depth(a, b, tri))
+    }
+
+    #[test]
+    fn the_guide_ramp_is_continuous_at_contact_and_its_gradient_matches_differences() {
+        // A segment from below the triangle's plane, its upper end point at z: touching at 0.
+        let at = |z: f64| ramp(Vec3::new(0.3, 0.4, -0.5), Vec3::new(0.5, 0.6, z));
+        assert_eq!(at(-1e-9).0, 0.0);
+        let (v, ..) = at(1e-9);
+        assert!(v > 0.0 && v < 1e-5, "just crossing: {v}");
+        // Past the ramp: the depth plus the whole distβ.
+        let (v, ..) = at(0.2);
+        let beta = dist_beta(
+            Vec3::new(0.3, 0.4, -0.5),
+            Vec3::new(0.5, 0.6, 0.2),
+            Vec3::new(-1.0, 0.0, -0.5),
+            Vec3::new(2.0, 0.0, -0.5),
+        )
+        .0;
+        assert!((v - (0.2 + beta)).abs() < 1e-12, "{v} vs {}", 0.2 + beta);
+        // Within the ramp and past it, the gradient matches central differences.
+        for z in [2e-4, 5e-4, 0.05, 0.3] {
+            let (a, b) = (Vec3::new(0.3, 0.4, -0.5), Vec3::new(0.5, 0.6, z));
+            let (_, ga, gb) = ramp(a, b);
+            let eps = 1e-8;
+            for k in 0..3 {
+                let mut e = Vec3::ZERO;
+                e[k] = eps;
+                let fa = (ramp(a + e, b).0 - ramp(a - e, b).0) / (2.0 * eps);
+                let fb = (ramp(a, b + e).0 - ramp(a, b - e).0) / (2.0 * eps);
+                assert!((fa - ga[k]).abs() < 1e-5 * (1.0 + ga[k].abs()), "z {z} ∂/∂a{k}: {} vs {fa}", ga[k]);
+                assert!((fb - gb[k]).abs() < 1e-5 * (1.0 + gb[k].abs()), "z {z} ∂/∂b{k}: {} vs {fb}", gb[k]);
+            }
+        }
+        // With the midpoint on the reference (distβ = 0, the paper's Fig. 4), the depth still
+        // points out.
+        let (a, b) = (Vec3::new(0.0, 0.0, -0.5 - 0.1), Vec3::new(1.0, 0.0, -0.5 + 0.1));
+        let tri = [Vec3::new(0.5, -1.0, -2.0), Vec3::new(0.5, 1.0, -2.0), Vec3::new(0.5, 0.0, 2.0)];
+        let depth = crossing_depth(a, b, tri);
+        let (v, ga, gb) = guide_ramp(dist_beta(a, b, Vec3::new(-1.0, 0.0, -0.5), Vec3::new(2.0, 0.0, -0.5)), depth);
+        assert!(v > 0.0 && (ga.length() + gb.length()) > 0.5, "{v} {ga:?} {gb:?}");
     }
 }

@@ -4,7 +4,7 @@
 use hoverplan::env::{Environment, TriangleSoup, Vec3};
 use hoverplan::model::hover_state;
 use hoverplan::nlp::qp::ClarabelQp;
-use hoverplan::nlp::{solve, CollisionMode, SolverStatus};
+use hoverplan::nlp::{solve, CollisionMode, Contact, SolverStatus};
 use hoverplan::plan::{plan, transcription, PlanStatus};
 use hoverplan::roadmap::find_path;
 use hoverplan::scenario::{builtin, Scenario};
@@ -103,8 +103,9 @@ fn a_perturbed_guess_converges_to_the_same_objective() {
 
 #[test]
 fn defect_and_collision_jacobians_match_finite_differences() {
-    use hoverplan::nlp::Contact;
     for (mode, contact, gap_rows) in [
+        (CollisionMode::Flown, Contact::GuideRamp, false),
+        (CollisionMode::Paper, Contact::GuideRamp, false),
         (CollisionMode::Flown, Contact::Guide, false),
         (CollisionMode::Paper, Contact::Guide, false),
         (CollisionMode::Flown, Contact::Depth, false),
@@ -339,6 +340,8 @@ fn grouped_chord_tests_change_no_evaluation() {
 #[test]
 fn a_collapsed_trust_region_far_from_feasible_ends_the_attempt() {
     let mut s = Scenario::resolve("maze").unwrap();
+    // The case is the paper's contact measure; the default ramp plans this seed.
+    s.settings.solver.contact = Contact::Guide;
     s.settings.solver.penalty = 100.0;
     s.settings.solver.initial_guess = hoverplan::nlp::InitialGuess::Paper;
     let (_, r) = find_path(&s, 62);
@@ -436,9 +439,10 @@ fn acceptable_stops_still_face_the_verifier() {
 /// tracking guess, a knot chord cuts a corner through a wall, its L_ref is that chord itself, distβ
 /// is 0 and the constraint gives no way out (the paper's Fig. 4), so the solver stops at once
 /// with the violation equal to d_min. The default (flown) constraints plan the same seed to a
-/// verified flight from either guess. Kept as the regression for that failure (seed 1 was the
-/// case for the earlier minimum-jerk tracking guess; seeds 3, 6, 13, 20 and 32 of 1..40 are for
-/// the fitted one).
+/// verified flight from either guess, and so does paper mode with the default contact measure
+/// (`guide-ramp`), whose depth term gives the way out that distβ does not. Kept as the
+/// regression for that failure (seed 1 was the case for the earlier minimum-jerk tracking
+/// guess; seeds 3, 6, 13, 20 and 32 of 1..40 are for the fitted one).
 #[test]
 fn a_seed_stuck_in_a_wall_in_paper_mode_plans_in_the_default_mode() {
     let mut s = Scenario::resolve("maze").unwrap();
@@ -449,6 +453,9 @@ fn a_seed_stuck_in_a_wall_in_paper_mode_plans_in_the_default_mode() {
     let tracked = hoverplan::plan::plan(&s, 3);
     assert_eq!(tracked.status, PlanStatus::Success, "{:?}", tracked.message);
     s.settings.solver.collision = hoverplan::nlp::CollisionMode::Paper;
+    let ramp = hoverplan::plan::plan(&s, 3);
+    assert_eq!(ramp.status, PlanStatus::Success, "{:?}", ramp.message);
+    s.settings.solver.contact = Contact::Guide;
     let paper = hoverplan::plan::plan(&s, 3);
     assert_ne!(paper.status, PlanStatus::Success);
     assert!(
@@ -471,6 +478,8 @@ fn a_seed_stuck_in_a_wall_in_paper_mode_plans_in_the_default_mode() {
 #[test]
 fn a_knot_across_a_wall_from_its_interval_end_is_pulled_back() {
     let mut s = Scenario::resolve("maze").unwrap();
+    // The case is the paper's contact measure; the default ramp plans this seed.
+    s.settings.solver.contact = Contact::Guide;
     s.settings.solver.penalty = 100.0;
     s.settings.solver.initial_guess = hoverplan::nlp::InitialGuess::Paper;
     s.settings.solver.fallback_guess = false;
