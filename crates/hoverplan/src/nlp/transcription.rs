@@ -25,7 +25,7 @@ const KINK_BAND: f64 = 0.1;
 /// 0.93 → 0.68 s (QP 0.42 → 0.27 s), 100/100 on all four, mean iterations within the seeds'
 /// chaos (CAVE 33.6 → 36.7, MAZE 23.8 → 25.0, TWOSTOREY 15.8 → 15.0). 0.1 and 0.5 did as well
 /// in time; 0.1 took CAVE to 48 iterations.
-const KINK_REACH: f64 = 0.3;
+pub const KINK_REACH: f64 = 0.3;
 
 /// At most this many triangles of a chord's kink band, its nearest ones. On CAVE's tube (65 536
 /// triangles) a chord near the wall has about 50 triangles within the band, nearly parallel
@@ -121,6 +121,28 @@ fn clear_piece(c: &SegmentClearance, d_req: f64) -> (f64, Vec3, Vec3) {
 /// → 116–117 ms, CAVE 337–358 → 252–259 ms (at 1 200: CAVE 343 → 336 ms). An earlier version
 /// had measured no gain for SIMPLE's 10 × 80 (0.089 s on one thread, 0.117 s on two).
 const PARALLEL_WORK: usize = 800;
+
+/// How the sub-step chords of a group are queried (`Transcription::classify_chords`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Chords {
+    /// Every chord is farther than the reach: no query.
+    Clear,
+    /// Every chord is farther than d + [`KINK_REACH`] (which only an evaluation with
+    /// derivatives, screening beyond it, asks): each is constrained against the triangle
+    /// nearest the group's axis instead of its own nearest. Such a row is far from active, a
+    /// guard against a long QP step through a wall; its triangle is within the group's width
+    /// of the true nearest, and feasibility (evaluations at the reach d) never comes here. On
+    /// CAVE's tube a chord a metre from the wall has some 50 triangles nearly as near as its
+    /// nearest, and proving which is nearest took 13 µs a chord, half of an evaluation with the
+    /// screen at 1 m; one query per group of eight does it. `hoverplan bench --seeds 1..10
+    /// --threads 1`, two runs interleaved with per-chord queries: median totals SIMPLE
+    /// 0.055–0.064 → 0.044–0.051 s, MAZE 0.122–0.129 → 0.114–0.115 s, TWOSTOREY 0.105–0.111 →
+    /// 0.095–0.097 s, CAVE 0.220–0.221 → 0.165–0.168 s (iterations 15.3 / 14.4 / 12.1 / 24.1 →
+    /// 14.9 / 14.4 / 12.1 / 25.6). Seeds 1..100 (`--threads 2`): 100/100 on all four.
+    Far(u32),
+    /// Each chord is gathered alone.
+    Near,
+}
 
 /// For each interval between consecutive `knots`, the guide segments it covers (see
 /// [`Transcription::guide_spans`]): each knot is placed on its nearest guide segment, searching
@@ -244,8 +266,10 @@ pub struct Transcription<'a> {
     /// Flown mode: sub-step chords tested together before each is gathered alone. A group
     /// whose enclosing capsule (the segment from its first to its last sub-step point, widened
     /// by the farthest point between) keeps clear of the reach has no candidate triangle on any
-    /// of its chords, so one query replaces several. Exact: the rows do not depend on it (0 or
-    /// 1 turns it off).
+    /// of its chords, so one query replaces several; one that keeps clear of d +
+    /// [`KINK_REACH`] constrains each chord against the triangle nearest the capsule's axis
+    /// (see [`Chords::Far`]). Rows within d + `KINK_REACH` and the violations do not depend on
+    /// it (0 or 1 turns it off).
     pub chord_group: usize,
     /// Past this instant, evaluations skip the remaining collision queries and say so
     /// ([`Evaluation::incomplete`]), so that a time limit is not overrun by a whole evaluation.
@@ -523,12 +547,13 @@ impl Transcription<'_> {
     }
 
     /// Per sub-step chord of an interval's `states`: is it certainly farther than `reach` from
-    /// the mesh? Decided per group of [`Transcription::chord_group`] chords.
-    fn clear_chords(&self, states: &[State], reach: f64) -> Vec<bool> {
+    /// the mesh ([`Chords::Clear`]), or farther than `far` ([`Chords::Far`])? Decided per group
+    /// of [`Transcription::chord_group`] chords.
+    fn classify_chords(&self, states: &[State], reach: f64, far: f64) -> Vec<Chords> {
         let chords = states.len().saturating_sub(1);
-        let mut clear = vec![false; chords];
+        let mut class = vec![Chords::Near; chords];
         if self.chord_group < 2 {
-            return clear;
+            return class;
         }
         for k0 in (0..chords).step_by(self.chord_group) {
             let k1 = (k0 + self.chord_group).min(chords);
@@ -536,11 +561,21 @@ impl Transcription<'_> {
             // Every chord of the group lies in the convex hull of its points, all within r of ab.
             let r = (k0 + 1..k1).map(|j| distance_to_segment(position(&states[j]), a, b)).fold(0.0, f64::max);
             let margin = 1e-9 * (1.0 + reach + r);
-            if !self.env.segment_within(a, b, reach + r + margin) {
-                clear[k0..k1].fill(true);
+            if far < reach {
+                if self.env.segment_within(a, b, far + r + margin) {
+                    continue;
+                }
+                let q = Gather { max_dist: reach + r + margin, band: 0.0, band_within: f64::INFINITY, cap: 1 };
+                let c = match self.env.segment_triangles_gather(a, b, &q, None).first() {
+                    Some(&(id, _)) => Chords::Far(id),
+                    None => Chords::Clear,
+                };
+                class[k0..k1].fill(c);
+            } else if !self.env.segment_within(a, b, reach + r + margin) {
+                class[k0..k1].fill(Chords::Clear);
             }
         }
-        clear
+        class
     }
 
     /// Evaluates cost, defects and collision constraints; with `derivs`, their derivatives too.
@@ -586,8 +621,8 @@ impl Transcription<'_> {
                 }
             };
             let yi = self.state(x, i);
-            let clear = match self.mode {
-                CollisionMode::Flown => self.clear_chords(&states, reach),
+            let class = match self.mode {
+                CollisionMode::Flown => self.classify_chords(&states, reach, d_req + KINK_REACH),
                 CollisionMode::Paper => Vec::new(),
             };
             // Candidate pieces (key, ka, kb, value, ∂/∂a, ∂/∂b). Paper mode: one per interval,
@@ -617,8 +652,22 @@ impl Transcription<'_> {
                         }
                     }
                     CollisionMode::Flown => {
-                        if kb != GAP && clear[ka] {
-                            continue;
+                        if kb != GAP {
+                            match class[ka] {
+                                Chords::Clear => continue,
+                                Chords::Far(id) => {
+                                    let (d, ps, t, pt) =
+                                        crate::env::geometry::segment_triangle(a, b, self.env.triangle(id));
+                                    if d <= reach {
+                                        let c = SegmentClearance { distance: d, on_segment: ps, t, on_mesh: pt };
+                                        let (v, ga, gb) = clear_piece(&c, d_req);
+                                        cands.push((u64::from(id), ka, kb, v, ga, gb));
+                                    }
+                                    hint = Some(id);
+                                    continue;
+                                }
+                                Chords::Near => {}
+                            }
                         }
                         let near = self.env.segment_triangles_gather(a, b, &query, hint);
                         hint = near.first().map(|f| f.0).or(hint);

@@ -2,8 +2,9 @@
 //! convergence from a perturbed guess, and whole plans that verify.
 
 use hoverplan::env::{Environment, TriangleSoup, Vec3};
-use hoverplan::model::hover_state;
+use hoverplan::model::{hover_state, position, rk4_states};
 use hoverplan::nlp::qp::ClarabelQp;
+use hoverplan::nlp::transcription::KINK_REACH;
 use hoverplan::nlp::{solve, CollisionMode, Contact, SolverStatus};
 use hoverplan::plan::{plan, transcription, PlanStatus};
 use hoverplan::roadmap::find_path;
@@ -294,9 +295,11 @@ fn digest(p: &hoverplan::plan::Plan) -> u64 {
 type RowBits = (usize, u64, usize, u64, Vec<(usize, u64)>);
 
 /// Chords tested in groups (`chord_group`) give exactly the evaluation of chords tested one by
-/// one: the same rows with the same values and gradients, violations and slack, at the guess
-/// and off it, with and without derivatives (the screened reach is larger with them), on every
-/// built-in world.
+/// one within d + `KINK_REACH`: the same rows with the same values and gradients, violations
+/// and slack, at the guess and off it, with and without derivatives (the screened reach is
+/// larger with them), on every built-in world. Beyond it, a group of far chords is constrained
+/// against the triangle nearest its axis: those rows are never nearer than the chord's true
+/// clearance, and no nearer row is among them.
 #[test]
 fn grouped_chord_tests_change_no_evaluation() {
     for name in builtin::NAMES {
@@ -307,15 +310,18 @@ fn grouped_chord_tests_change_no_evaluation() {
         let mut rng = ChaCha8Rng::seed_from_u64(3);
         let off: Vec<f64> = x0.iter().map(|v| v + rng.random_range(-0.3..0.3)).collect();
         let mut rows = 0;
+        let mut far_total = 0;
         for x in [&x0, &off] {
             for derivs in [false, true] {
                 tr.chord_group = 8;
                 let grouped = tr.evaluate(x, derivs);
                 tr.chord_group = 0;
                 let single = tr.evaluate(x, derivs);
+                let far = -KINK_REACH;
                 let key = |e: &hoverplan::nlp::Evaluation| -> Vec<RowBits> {
                     e.collisions
                         .iter()
+                        .filter(|r| r.value > far)
                         .map(|r| {
                             let g = r.grad.iter().map(|&(c, v)| (c, v.to_bits())).collect();
                             (r.interval, r.key, r.chord, r.value.to_bits(), g)
@@ -326,10 +332,32 @@ fn grouped_chord_tests_change_no_evaluation() {
                 assert_eq!(grouped.l1_violation.to_bits(), single.l1_violation.to_bits(), "{name}");
                 assert_eq!(grouped.max_collision.to_bits(), single.max_collision.to_bits(), "{name}");
                 assert_eq!(grouped.min_slack.to_bits(), single.min_slack.to_bits(), "{name}");
+                let far_rows: Vec<_> = grouped.collisions.iter().filter(|r| r.value <= far).collect();
+                let d_req = tr.required_distance();
+                for r in &far_rows {
+                    // No row claims less clearance than its chord has, and a far group's row is
+                    // against a triangle within the group's extent of the chord's nearest.
+                    let i = r.interval;
+                    let states = rk4_states(tr.params, &tr.state(x, i - 1), &tr.control(x, i), tr.h, tr.substeps);
+                    let p = |k: usize| position(&states[k]);
+                    let clearance = tr.env.segment_clearance(p(r.chord), p(r.chord + 1)).distance;
+                    let row_distance = d_req - r.value;
+                    assert!(row_distance >= clearance - 1e-12, "{name}: row {r:?} nearer than its chord, {clearance}");
+                    let (k0, k1) = (r.chord / 8 * 8, (r.chord / 8 * 8 + 8).min(tr.substeps));
+                    let width = (k0..=k1).map(|k| (p(k) - p(k0)).length()).fold(0.0, f64::max);
+                    assert!(
+                        row_distance <= clearance + 2.0 * width + 1e-9,
+                        "{name}: row {r:?}, chord clearance {clearance}"
+                    );
+                }
+                far_total += far_rows.len();
                 rows += single.collisions.len();
             }
         }
         assert!(rows > 0, "{name}: the comparison needs collision rows");
+        if name == "cave" {
+            assert!(far_total > 0, "cave: the comparison needs far groups");
+        }
     }
 }
 
@@ -362,8 +390,8 @@ fn a_collapsed_trust_region_far_from_feasible_ends_the_attempt() {
 #[test]
 fn seed_one_plans_match_their_committed_digests() {
     let expected: [(&str, u64); 4] = [
-        ("simple", 0x9334b49da65033e1),
-        ("maze", 0x74eb6585d01eb493),
+        ("simple", 0x5e5fd481165aea5e),
+        ("maze", 0xcc4dd394d50d56e7),
         ("twostorey", 0xbbec73f42f45739d),
         ("cave", 0x23ee2fa06bc89940),
     ];
@@ -468,13 +496,13 @@ fn a_seed_stuck_in_a_wall_in_paper_mode_plans_in_the_default_mode() {
 
 /// Some MAZE seeds stop with a knot across a wall from where its interval ended: each side's
 /// chords kept clear of the wall while the open defect between them tunnelled through it, and
-/// the line search found no way to close it (seed 153: infeasible from the paper's guess, and
-/// from the minimum-jerk tracking guess of earlier versions; the fitted one plans it, so the
-/// fallback guess is off here). The fallback attempt with rows on the gap segments plans it to a
-/// verified flight. At the large initial penalty of 100; seeds 15, 58, 66, 72, 74, 83 and 167
-/// were such cases in earlier versions of the solver, and at the default penalty none of MAZE
-/// seeds 1..300 needs the gap rows: which seeds do changes with every change to the solver's
-/// path.
+/// the line search found no way to close it (seed 11: infeasible from the paper's guess with a
+/// defect of 1.06 left open, the flight ending 4.3 m from the goal; the fallback guess is off
+/// here). The fallback attempt with rows on the gap segments plans it to a verified flight. At
+/// the large initial penalty of 100 with the paper's `guide` contact; seeds 153, 15, 58, 66, 72,
+/// 74, 83 and 167 were such cases in earlier versions of the solver (with these settings, 71 of
+/// seeds 1..300 are now), and at the default penalty none of MAZE seeds 1..300 needs the gap
+/// rows: which seeds do changes with every change to the solver's path.
 #[test]
 fn a_knot_across_a_wall_from_its_interval_end_is_pulled_back() {
     let mut s = Scenario::resolve("maze").unwrap();
@@ -483,13 +511,13 @@ fn a_knot_across_a_wall_from_its_interval_end_is_pulled_back() {
     s.settings.solver.penalty = 100.0;
     s.settings.solver.initial_guess = hoverplan::nlp::InitialGuess::Paper;
     s.settings.solver.fallback_guess = false;
-    let p = plan(&s, 153);
+    let p = plan(&s, 11);
     assert_eq!(p.status, PlanStatus::Success, "{:?}", p.message);
     assert!(p.verification.as_ref().unwrap().min_clearance >= s.settings.d_min);
     assert!(p.solver.attempts.last().unwrap().gap_rows, "{:?}", p.solver.attempts);
     assert!(p.solver.attempts.iter().filter(|a| !a.gap_rows).all(|a| a.status != PlanStatus::Success));
     s.settings.solver.gap_fallback = false;
-    assert_ne!(plan(&s, 153).status, PlanStatus::Success, "without the gap rows the seed fails");
+    assert_ne!(plan(&s, 11).status, PlanStatus::Success, "without the gap rows the seed fails");
 }
 
 /// CAVE seed 72 at the default small initial penalty drifts into the tube wall from the paper's
