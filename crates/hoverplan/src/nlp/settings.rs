@@ -176,6 +176,17 @@ pub struct SolverSettings {
     /// 55 to 24 and TWOSTOREY's from 19 to 14, but the larger trust region screens more
     /// collision rows into each QP, and every scenario's median plan time grew.
     pub second_order_correction: bool,
+    /// When J has stalled by the `tol_objective` test while the violation is still above the
+    /// tolerances but within `acceptable_violation`, take up to three Newton steps from x onto
+    /// the linearized constraints (the least-change correction of `second_order_correction`)
+    /// and, if they reach the tolerances, stop there as converged. Without it the SQP creeps on
+    /// with a small trust region until an iterate is feasible by itself. `hoverplan bench
+    /// --seeds 1..100 --threads 2`: 100/100 on all four either way; mean iterations SIMPLE 13.7
+    /// → 11.3, MAZE 16.5 → 13.8, TWOSTOREY 13.5 → 13.1, CAVE 23.4 → 13.8; J unchanged on the
+    /// box worlds (at most +1.2 %), CAVE's median +1.2 % with 31 seeds more than 5 % higher (at
+    /// most +36 %): where CAVE's J stalls, it is often rising while the SQP restores feasibility
+    /// after a long step, and the longer solve then slides the path further along the wall.
+    pub project_stalled: bool,
 }
 
 impl Default for SolverSettings {
@@ -202,6 +213,7 @@ impl Default for SolverSettings {
             penalty: 0.03,
             fallback_penalty: 100.0,
             second_order_correction: false,
+            project_stalled: true,
         }
     }
 }

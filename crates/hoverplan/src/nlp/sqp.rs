@@ -169,6 +169,10 @@ const COLLAPSED_ITERATIONS: usize = 3;
 /// termination.
 const ACCEPTABLE_WINDOW: usize = 5;
 
+/// Newton steps of [`project`] at most: from violations of 10⁻⁵–10⁻³ one or two reach the
+/// tolerances.
+const PROJECTIONS: usize = 3;
+
 /// Defects all within this (m, or m/s, rad, N: the unscaled state units) enter the QP as hard
 /// equalities, without their ℓ1 slack pairs. The pairs guard against linearizations the trust
 /// region cannot satisfy; defects this small close within any trust region the solver keeps
@@ -253,7 +257,9 @@ fn elastic_qp(
 /// Termination: `Converged` when the violation is within `tol_violation` and the KKT
 /// stationarity residual within `tol_stationarity` with the trust region inactive, or
 /// (acceptable) when the violation is within tolerance and J fell by less than `tol_objective`
-/// (relative) over the last five iterations; `Infeasible` when the step vanishes with a
+/// (relative) over the last five iterations, or when J so stalls with the violation within
+/// `acceptable_violation` and Newton steps onto the constraints reach the tolerances
+/// (`project_stalled`; the solve ends at the projected point); `Infeasible` when the step vanishes with a
 /// constraint violated; `MaxIterations`; `NumericalError` when a QP fails or no step decreases
 /// the merit.
 pub fn solve(tr: &Transcription, x0: &[f64], set: &SolverSettings, qp_solver: &mut dyn QpSolver) -> SolveReport {
@@ -324,6 +330,13 @@ fn run(
             !ev.incomplete && ev.max_defect <= set.tol_violation && ev.max_collision <= set.tol_clearance;
         if feasible_now && best.as_ref().is_none_or(|(_, b)| ev.cost < b.cost) {
             best = Some((x.clone(), ev.clone()));
+        }
+        // J has stalled while the constraints are nearly met: Newton steps onto them end the
+        // solve there instead of creeping on (`project_stalled`).
+        if set.project_stalled && !feasible_now && !late() && stalled(&pr.history, &ev, set) {
+            if let Some((xs, es)) = project(tr, &mut pr, &ev, &x, (&lo, &hi), &scales, set) {
+                return pr.finish(SolverStatus::Converged, xs, it, &es);
+            }
         }
         if late() || ev.incomplete {
             let resume = SqpState { x: x.clone(), radius, rho, lambda: lambda.clone(), along: along.clone() };
@@ -524,6 +537,49 @@ fn corrected(
     let e = pr.evaluate(tr, &xs, false);
     let merit = e.cost + rho_m * e.l1_violation;
     (!e.incomplete).then_some((xs, merit))
+}
+
+/// The J test of the acceptable termination (J fell by less than `tol_objective`, relative,
+/// over the last [`ACCEPTABLE_WINDOW`] iterations) at a point whose violations are small
+/// enough for [`project`] to remove.
+fn stalled(history: &[IterationLog], ev: &Evaluation, set: &SolverSettings) -> bool {
+    !ev.incomplete
+        && history.len() >= ACCEPTABLE_WINDOW
+        && ev.max_defect <= set.acceptable_violation
+        && ev.max_collision <= set.acceptable_violation
+        && history[history.len() - ACCEPTABLE_WINDOW].objective - ev.cost
+            <= set.tol_objective * ev.cost.abs().max(1e-12)
+}
+
+/// Newton steps from x onto the constraints: the least-change correction of the defects and
+/// the violated collision rows ([`soc::correction`], with the Jacobian at x), repeated from
+/// each corrected point with its own violations, at most [`PROJECTIONS`] times. The first
+/// point within `tol_violation` and `tol_clearance`, with its evaluation, or `None`.
+fn project(
+    tr: &Transcription,
+    pr: &mut Progress,
+    ev: &Evaluation,
+    x: &[f64],
+    bounds: (&[f64], &[f64]),
+    scales: &[f64],
+    set: &SolverSettings,
+) -> Option<(Vec<f64>, Evaluation)> {
+    let (lo, hi) = bounds;
+    let mut xs = x.to_vec();
+    let mut at = ev.clone();
+    for _ in 0..PROJECTIONS {
+        let (rows, values) = soc::violated_rows(ev, &at);
+        let p = soc::correction(&rows, &values, scales, xs.len())?;
+        xs = (0..xs.len()).map(|c| (xs[c] + p[c]).clamp(lo[c], hi[c])).collect();
+        at = pr.evaluate(tr, &xs, false);
+        if at.incomplete {
+            return None;
+        }
+        if at.max_defect <= set.tol_violation && at.max_collision <= set.tol_clearance {
+            return Some((xs, at));
+        }
+    }
+    None
 }
 
 /// Within the acceptable tolerances (IPOPT's "solved to acceptable level"): small enough

@@ -390,10 +390,10 @@ fn a_collapsed_trust_region_far_from_feasible_ends_the_attempt() {
 #[test]
 fn seed_one_plans_match_their_committed_digests() {
     let expected: [(&str, u64); 4] = [
-        ("simple", 0x5e5fd481165aea5e),
-        ("maze", 0xcc4dd394d50d56e7),
+        ("simple", 0x86b5f893839f92cf),
+        ("maze", 0xf5509817fdfcc698),
         ("twostorey", 0xbbec73f42f45739d),
-        ("cave", 0x23ee2fa06bc89940),
+        ("cave", 0x59699dfd750eeafc),
     ];
     let mut got = Vec::new();
     for (name, want) in expected {
@@ -643,4 +643,33 @@ fn a_resumed_solve_continues_the_interrupted_one() {
     }
     assert_eq!(rest.x, whole.x);
     assert!(whole.resume.is_none(), "a converged solve leaves nothing to resume");
+}
+
+/// SIMPLE seed 1's J stalls while its defects are still above the tolerance: Newton steps onto
+/// the constraints (`project_stalled`) end the solve there, at a point that meets the
+/// tolerances, in fewer iterations than the solve that creeps on until an iterate is feasible
+/// by itself, and the plan verifies.
+#[test]
+fn a_stalled_solve_ends_with_newton_steps_onto_the_constraints() {
+    let s = Scenario::resolve("simple").unwrap();
+    let set = &s.settings.solver;
+    assert!(set.project_stalled, "on by default");
+    let (_, r) = find_path(&s, 1);
+    let (tr, x0) = transcription(&s, &r.unwrap().refined);
+    let projected = solve(&tr, &x0, set, &mut ClarabelQp);
+    let mut off = set.clone();
+    off.project_stalled = false;
+    let crept = solve(&tr, &x0, &off, &mut ClarabelQp);
+    assert_eq!(projected.status, SolverStatus::Converged);
+    assert_eq!(crept.status, SolverStatus::Converged);
+    assert!(projected.iterations < crept.iterations, "{} vs {}", projected.iterations, crept.iterations);
+    // Both solves take the same iterates up to the projection; the iterate it started from was
+    // not feasible by itself.
+    let from = &crept.history[projected.iterations];
+    assert!(from.max_violation > set.tol_violation, "{}", from.max_violation);
+    let ev = tr.evaluate(&projected.x, false);
+    assert!(ev.max_defect <= set.tol_violation && ev.max_collision <= set.tol_clearance);
+    assert!((projected.objective - crept.objective).abs() <= 0.05 * crept.objective);
+    let p = plan(&s, 1);
+    assert_eq!(p.status, PlanStatus::Success, "{:?}", p.message);
 }
