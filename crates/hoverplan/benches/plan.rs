@@ -12,9 +12,10 @@ fn bench(c: &mut Criterion) {
         g.bench_function(BenchmarkId::new("total", name), |b| b.iter(|| plan(black_box(&s), 1).status));
     }
     g.finish();
-    // One NLP evaluation with derivatives at the paper's guess (seed 1's refined path): the
-    // rollouts with sensitivities and every sub-step chord's clearance gather, as each SQP
-    // iteration does it once (on one thread).
+    // One NLP evaluation with derivatives at the default initial guess (the fitted tracking
+    // guess on seed 1's refined path), the screen at its largest: the rollouts with
+    // sensitivities and every sub-step chord's clearance gather, as each SQP iteration does it
+    // once (on one thread).
     let mut g = c.benchmark_group("evaluate");
     for name in builtin::NAMES {
         let s = Scenario::resolve(name).unwrap();
@@ -25,7 +26,7 @@ fn bench(c: &mut Criterion) {
             b.iter(|| pool.install(|| tr.evaluate(black_box(&x0), true).collisions.len()))
         });
         // The same at seed 1's solved plan, where the flown chords sweep along the walls. At
-        // the guess, with hover controls, each interval's chords barely move, which flatters
+        // the paper's guess (hover controls) each interval's chords barely move, which flatters
         // anything that shares work between neighbouring chords.
         let p = plan(&s, 1);
         let xs = tr.pack(&p.controls, &p.states);
