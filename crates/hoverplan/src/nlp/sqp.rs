@@ -326,8 +326,7 @@ fn run(
     // The feasible iterate of lowest J so far: what a timeout returns.
     let mut best: Option<(Vec<f64>, Evaluation)> = None;
     for it in 0..set.max_iterations {
-        let feasible_now =
-            !ev.incomplete && ev.max_defect <= set.tol_violation && ev.max_collision <= set.tol_clearance;
+        let feasible_now = !ev.incomplete && within_tolerances(&ev, set);
         if feasible_now && best.as_ref().is_none_or(|(_, b)| ev.cost < b.cost) {
             best = Some((x.clone(), ev.clone()));
         }
@@ -385,15 +384,12 @@ fn run(
         // The KKT stationarity residual at x with the QP's multipliers is H d (the QP's own
         // stationarity: H d + ∇J + Aᵀλ + Cᵀμ = 0), valid when the trust region is inactive.
         pr.stationarity = hess_times(&hess, d).iter().fold(0.0f64, |m, v| m.max(v.abs()));
-        let feasible = ev.max_defect <= set.tol_violation && ev.max_collision <= set.tol_clearance;
+        let feasible = within_tolerances(&ev, set);
         if feasible && pr.stationarity <= set.tol_stationarity && scaled_step < 0.9 * radius {
             return pr.finish(SolverStatus::Converged, x, it, &ev);
         }
-        if feasible && pr.history.len() >= ACCEPTABLE_WINDOW {
-            let past = pr.history[pr.history.len() - ACCEPTABLE_WINDOW].objective;
-            if past - ev.cost <= set.tol_objective * ev.cost.abs().max(1e-12) {
-                return pr.finish(SolverStatus::Converged, x, it, &ev);
-            }
+        if feasible && objective_stalled(&pr.history, ev.cost, set) {
+            return pr.finish(SolverStatus::Converged, x, it, &ev);
         }
         if pr.last_step <= set.tol_step {
             return pr.finish(if feasible { SolverStatus::Converged } else { SolverStatus::Infeasible }, x, it, &ev);
@@ -530,25 +526,49 @@ fn corrected(
     scales: &[f64],
     rho_m: f64,
 ) -> Option<(Vec<f64>, f64)> {
-    let (rows, values) = soc::violated_rows(ev, trial);
-    let p = soc::correction(&rows, &values, scales, xt.len())?;
-    let (lo, hi) = bounds;
-    let xs: Vec<f64> = (0..xt.len()).map(|c| (xt[c] + p[c]).clamp(lo[c], hi[c])).collect();
-    let e = pr.evaluate(tr, &xs, false);
-    let merit = e.cost + rho_m * e.l1_violation;
-    (!e.incomplete).then_some((xs, merit))
+    correction_step(tr, pr, ev, trial, xt, bounds, scales).map(|(xs, e)| (xs, e.cost + rho_m * e.l1_violation))
 }
 
-/// The J test of the acceptable termination (J fell by less than `tol_objective`, relative,
-/// over the last [`ACCEPTABLE_WINDOW`] iterations) at a point whose violations are small
-/// enough for [`project`] to remove.
+/// `from` + p clamped into the bounds, with p the least-change correction ([`soc::correction`])
+/// of the violations that `from`'s evaluation `at` leaves, through the gradients of `ev`; with
+/// its evaluation (no derivatives). `None` when no correction exists or the evaluation ran out
+/// of time.
+fn correction_step(
+    tr: &Transcription,
+    pr: &mut Progress,
+    ev: &Evaluation,
+    at: &Evaluation,
+    from: &[f64],
+    bounds: (&[f64], &[f64]),
+    scales: &[f64],
+) -> Option<(Vec<f64>, Evaluation)> {
+    let (rows, values) = soc::violated_rows(ev, at);
+    let p = soc::correction(&rows, &values, scales, from.len())?;
+    let (lo, hi) = bounds;
+    let xs: Vec<f64> = (0..from.len()).map(|c| (from[c] + p[c]).clamp(lo[c], hi[c])).collect();
+    let e = pr.evaluate(tr, &xs, false);
+    (!e.incomplete).then_some((xs, e))
+}
+
+/// Every defect within `tol_violation` and every collision violation within `tol_clearance`.
+fn within_tolerances(ev: &Evaluation, set: &SolverSettings) -> bool {
+    ev.max_defect <= set.tol_violation && ev.max_collision <= set.tol_clearance
+}
+
+/// The J test of the acceptable termination: J fell by less than `tol_objective` (relative)
+/// over the last [`ACCEPTABLE_WINDOW`] iterations.
+fn objective_stalled(history: &[IterationLog], cost: f64, set: &SolverSettings) -> bool {
+    history.len() >= ACCEPTABLE_WINDOW
+        && history[history.len() - ACCEPTABLE_WINDOW].objective - cost <= set.tol_objective * cost.abs().max(1e-12)
+}
+
+/// [`objective_stalled`] at a point whose violations are small enough for [`project`] to
+/// remove.
 fn stalled(history: &[IterationLog], ev: &Evaluation, set: &SolverSettings) -> bool {
     !ev.incomplete
-        && history.len() >= ACCEPTABLE_WINDOW
         && ev.max_defect <= set.acceptable_violation
         && ev.max_collision <= set.acceptable_violation
-        && history[history.len() - ACCEPTABLE_WINDOW].objective - ev.cost
-            <= set.tol_objective * ev.cost.abs().max(1e-12)
+        && objective_stalled(history, ev.cost, set)
 }
 
 /// Newton steps from x onto the constraints: the least-change correction of the defects and
@@ -564,18 +584,11 @@ fn project(
     scales: &[f64],
     set: &SolverSettings,
 ) -> Option<(Vec<f64>, Evaluation)> {
-    let (lo, hi) = bounds;
     let mut xs = x.to_vec();
     let mut at = ev.clone();
     for _ in 0..PROJECTIONS {
-        let (rows, values) = soc::violated_rows(ev, &at);
-        let p = soc::correction(&rows, &values, scales, xs.len())?;
-        xs = (0..xs.len()).map(|c| (xs[c] + p[c]).clamp(lo[c], hi[c])).collect();
-        at = pr.evaluate(tr, &xs, false);
-        if at.incomplete {
-            return None;
-        }
-        if at.max_defect <= set.tol_violation && at.max_collision <= set.tol_clearance {
+        (xs, at) = correction_step(tr, pr, ev, &at, &xs, bounds, scales)?;
+        if within_tolerances(&at, set) {
             return Some((xs, at));
         }
     }
