@@ -89,7 +89,7 @@ pub struct SolveReport {
 }
 
 /// What one SQP iteration did.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Default, Serialize)]
 pub struct IterationLog {
     /// J at the iterate.
     pub objective: f64,
@@ -168,6 +168,19 @@ const COLLAPSED_ITERATIONS: usize = 3;
 /// Iterations over which the objective's relative decrease is measured for the acceptable
 /// termination.
 const ACCEPTABLE_WINDOW: usize = 5;
+
+/// J has not stalled when it rose by more than this fraction of itself over the
+/// [`ACCEPTABLE_WINDOW`]: the solve is still restoring feasibility (from the paper's hover guess
+/// J starts at 0 and must rise), and stopping there ends at a J well above the one the solve is
+/// heading for. Measured with `hoverplan bench --seeds 1..100 --threads 2` against no limit:
+/// from the paper's guess, TWOSTOREY's plans stopped after exactly five iterations in 69 seeds,
+/// 18 of them more than 5 % above the J reached with the limit (at most 19.5 %); with it 12.6
+/// iterations instead of 7.5, SIMPLE 11.6 instead of 9.9 (6 seeds more than 5 % lower J), CAVE
+/// 13.0 instead of 12.3 (5 seeds lower J, at most −18.6 %). From the tracking guess (the
+/// default) only CAVE changes: 14.0 iterations instead of 13.8, J at most 4.9 % lower, no seed
+/// higher. A limit of 0.05 took CAVE to 16.3 iterations; none (J must not move either way)
+/// to 21.5.
+const STALL_RISE: f64 = 0.2;
 
 /// Newton steps of [`project`] at most: from violations of 10⁻⁵–10⁻³ one or two reach the
 /// tolerances.
@@ -555,11 +568,14 @@ fn within_tolerances(ev: &Evaluation, set: &SolverSettings) -> bool {
     ev.max_defect <= set.tol_violation && ev.max_collision <= set.tol_clearance
 }
 
-/// The J test of the acceptable termination: J fell by less than `tol_objective` (relative)
-/// over the last [`ACCEPTABLE_WINDOW`] iterations.
+/// The J test of the acceptable termination: over the last [`ACCEPTABLE_WINDOW`] iterations J
+/// fell by less than `tol_objective` (relative) and rose by at most [`STALL_RISE`].
 fn objective_stalled(history: &[IterationLog], cost: f64, set: &SolverSettings) -> bool {
-    history.len() >= ACCEPTABLE_WINDOW
-        && history[history.len() - ACCEPTABLE_WINDOW].objective - cost <= set.tol_objective * cost.abs().max(1e-12)
+    let Some(then) = history.len().checked_sub(ACCEPTABLE_WINDOW).map(|k| history[k].objective) else {
+        return false;
+    };
+    let scale = cost.abs().max(1e-12);
+    then - cost <= set.tol_objective * scale && cost - then <= STALL_RISE * scale
 }
 
 /// [`objective_stalled`] at a point whose violations are small enough for [`project`] to
@@ -659,5 +675,26 @@ mod tests {
         let sol = ClarabelQp.solve(&elastic).expect("the elastic QP always has a solution");
         assert!((sol.x[0] + 0.1).abs() < 1e-6, "{:?}", sol.x);
         assert!((sol.x[2] + sol.x[3] - 0.4).abs() < 1e-6, "slacks {:?}", &sol.x[2..]);
+    }
+
+    fn history(objectives: &[f64]) -> Vec<IterationLog> {
+        objectives.iter().map(|&objective| IterationLog { objective, ..Default::default() }).collect()
+    }
+
+    #[test]
+    fn j_has_stalled_when_it_neither_falls_nor_climbs() {
+        let set = SolverSettings::default();
+        // Too few iterations to tell.
+        assert!(!objective_stalled(&history(&[1.0; ACCEPTABLE_WINDOW - 1]), 1.0, &set));
+        // Flat, or falling by less than tol_objective over the window: stalled.
+        assert!(objective_stalled(&history(&[1.0; ACCEPTABLE_WINDOW]), 1.0, &set));
+        assert!(objective_stalled(&history(&[1.002, 1.0, 1.0, 1.0, 1.0]), 1.0, &set));
+        // Still falling.
+        assert!(!objective_stalled(&history(&[1.01, 1.0, 1.0, 1.0, 1.0]), 1.0, &set));
+        // Rising a little (the path sliding back out of a wall): stalled.
+        assert!(objective_stalled(&history(&[0.9, 1.0, 1.0, 1.0, 1.0]), 1.0, &set));
+        // Climbing from the hover guess's J = 0 while feasibility is restored: not stalled.
+        assert!(!objective_stalled(&history(&[0.0, 0.5, 0.8, 0.9, 1.0]), 1.0, &set));
+        assert!(!objective_stalled(&history(&[0.75, 0.9, 1.0, 1.0, 1.0]), 1.0, &set));
     }
 }

@@ -5,7 +5,7 @@ use hoverplan::env::{Environment, TriangleSoup, Vec3};
 use hoverplan::model::{hover_state, position, rk4_states};
 use hoverplan::nlp::qp::ClarabelQp;
 use hoverplan::nlp::transcription::KINK_REACH;
-use hoverplan::nlp::{solve, CollisionMode, Contact, SolverStatus};
+use hoverplan::nlp::{solve, CollisionMode, Contact, InitialGuess, SolverStatus};
 use hoverplan::plan::{plan, transcription, PlanStatus};
 use hoverplan::roadmap::find_path;
 use hoverplan::scenario::{builtin, Scenario};
@@ -672,4 +672,32 @@ fn a_stalled_solve_ends_with_newton_steps_onto_the_constraints() {
     assert!((projected.objective - crept.objective).abs() <= 0.05 * crept.objective);
     let p = plan(&s, 1);
     assert_eq!(p.status, PlanStatus::Success, "{:?}", p.message);
+}
+
+/// From the paper's hover guess J starts at 0 and climbs while the defects close; a climb is no
+/// stall. TWOSTOREY seed 1 stopped after five iterations by the J-stall test when it counted any
+/// rise as a stall, projected at a J 8 % above the tracking guess's.
+#[test]
+fn a_j_still_climbing_from_the_hover_guess_is_no_stall() {
+    let s = Scenario::resolve("twostorey").unwrap();
+    let set = &s.settings.solver;
+    let (_, r) = find_path(&s, 1);
+    let refined = r.unwrap().refined;
+    let (tr, x0) = hoverplan::plan::transcription_with(&s, &refined, InitialGuess::Paper);
+    let from_hover = solve(&tr, &x0, set, &mut ClarabelQp);
+    assert_eq!(from_hover.status, SolverStatus::Converged);
+    assert!(from_hover.iterations > 5, "{} iterations", from_hover.iterations);
+    // J climbed over the first five iterations, and the solve went on past them.
+    let h = &from_hover.history;
+    assert!(h[0].objective == 0.0 && h[4].objective > 0.0);
+    // It ends within 5 % of the J reached from the tracking guess on the same path.
+    let (tr, x0) = hoverplan::plan::transcription_with(&s, &refined, InitialGuess::Tracking);
+    let tracking = solve(&tr, &x0, set, &mut ClarabelQp);
+    assert_eq!(tracking.status, SolverStatus::Converged);
+    assert!(
+        (from_hover.objective - tracking.objective).abs() <= 0.05 * tracking.objective,
+        "{} vs {}",
+        from_hover.objective,
+        tracking.objective
+    );
 }
