@@ -23,6 +23,14 @@ pub struct SegmentClearance {
     pub on_mesh: Vec3,
 }
 
+impl From<(f64, Vec3, f64, Vec3)> for SegmentClearance {
+    /// From the (distance, point on segment, its parameter, point on mesh) of
+    /// [`geometry::segment_triangle`](super::geometry::segment_triangle).
+    fn from((distance, on_segment, t, on_mesh): (f64, Vec3, f64, Vec3)) -> Self {
+        SegmentClearance { distance, on_segment, t, on_mesh }
+    }
+}
+
 impl SegmentClearance {
     /// ∂distα/∂a and ∂distα/∂b: with n the unit vector from the mesh witness to the segment
     /// witness, ∂d/∂a = n (1 − t) and ∂d/∂b = n t. Zero at contact, where distα is not
@@ -159,12 +167,11 @@ impl Environment {
     pub fn segment_clearance(&self, a: Vec3, b: Vec3) -> SegmentClearance {
         // The mesh has at least one triangle, so an unbounded query always finds one.
         self.segment_clearance_within(a, b, f64::MAX).unwrap_or_else(|| {
-            let (distance, on_segment, t, on_mesh) = self
-                .triangles()
+            self.triangles()
                 .map(|tri| super::geometry::segment_triangle(a, b, tri))
                 .min_by(|x, y| x.0.total_cmp(&y.0))
-                .expect("an environment has at least one triangle");
-            SegmentClearance { distance, on_segment, t, on_mesh }
+                .expect("an environment has at least one triangle")
+                .into()
         })
     }
 
@@ -186,13 +193,15 @@ impl Environment {
             max_dist.min(self.point_clearance(a).min(self.point_clearance(b)) * (1.0 + 1e-9) + 1e-12)
         };
         self.traverse_near_segment(a, b, &mut bound, |tri, _, bound| {
-            let Some((d, ps, t, pt)) = super::geometry::segment_triangle_within(a, b, tri, *bound) else {
+            let Some(c) = super::geometry::segment_triangle_within(a, b, tri, *bound).map(SegmentClearance::from)
+            else {
                 return false;
             };
-            if d <= *bound {
-                *bound = d;
-                best = Some(SegmentClearance { distance: d, on_segment: ps, t, on_mesh: pt });
-                if d == 0.0 {
+            if c.distance <= *bound {
+                *bound = c.distance;
+                let touching = c.distance == 0.0;
+                best = Some(c);
+                if touching {
                     return true;
                 }
             }
@@ -240,9 +249,9 @@ impl Environment {
             Gathered { out: Vec::new(), smallest: BinaryHeap::new(), cap_len: q.cap.max(1), best: f64::INFINITY };
         let hint = hint.filter(|&id| (id as usize) < self.mesh.indices().len());
         if let Some(id) = hint {
-            let (d, ps, t, pt) = super::geometry::segment_triangle(a, b, self.triangle(id));
-            if d <= q.max_dist {
-                g.push(id, SegmentClearance { distance: d, on_segment: ps, t, on_mesh: pt });
+            let c = SegmentClearance::from(super::geometry::segment_triangle(a, b, self.triangle(id)));
+            if c.distance <= q.max_dist {
+                g.push(id, c);
             }
         }
         let mut bound = g.bound(q);
@@ -250,11 +259,12 @@ impl Environment {
             if Some(id) == hint {
                 return false;
             }
-            let Some((d, ps, t, pt)) = super::geometry::segment_triangle_within(a, b, tri, *bound) else {
+            let Some(c) = super::geometry::segment_triangle_within(a, b, tri, *bound).map(SegmentClearance::from)
+            else {
                 return false;
             };
-            if d <= *bound {
-                g.push(id, SegmentClearance { distance: d, on_segment: ps, t, on_mesh: pt });
+            if c.distance <= *bound {
+                g.push(id, c);
                 *bound = g.bound(q);
             }
             false

@@ -656,10 +656,12 @@ impl Transcription<'_> {
                             match class[ka] {
                                 Chords::Clear => continue,
                                 Chords::Far(id) => {
-                                    let (d, ps, t, pt) =
-                                        crate::env::geometry::segment_triangle(a, b, self.env.triangle(id));
-                                    if d <= reach {
-                                        let c = SegmentClearance { distance: d, on_segment: ps, t, on_mesh: pt };
+                                    let c = SegmentClearance::from(crate::env::geometry::segment_triangle(
+                                        a,
+                                        b,
+                                        self.env.triangle(id),
+                                    ));
+                                    if c.distance <= reach {
                                         let (v, ga, gb) = clear_piece(&c, d_req);
                                         cands.push((u64::from(id), ka, kb, v, ga, gb));
                                     }
