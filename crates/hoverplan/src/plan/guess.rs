@@ -197,10 +197,16 @@ fn apply(phi: &[[f64; 3]; 3], gam: &[f64; 3], s: &[f64; 3], u: f64) -> [f64; 3] 
 }
 
 /// The N commands of one axis minimizing Σ (p(sample) − reference)² + effort Σ u² subject to
-/// the flight ending at `end`; `None` when the normal equations or the end conditions' Schur
-/// complement are not definite (fewer than three intervals), or the result is not finite. `maps[j]` takes an interval's start to its j-th sample (the last
-/// to its end); `reference(i, j)` is the path's coordinate there. With M = AᵀA + effort I and the
-/// end rows C u = e: u = M⁻¹(Aᵀb − Cᵀν), where (C M⁻¹ Cᵀ) ν = C M⁻¹ Aᵀb − e.
+/// the flight ending at `end`; `None` when the end conditions cannot be met (fewer than three
+/// intervals) or the result is not finite. `maps[j]` takes an interval's start to its j-th
+/// sample (the last to its end); `reference(i, j)` is the path's coordinate there.
+///
+/// A linear-quadratic problem in the interval start states s_i and commands u_i, solved by a
+/// Riccati recursion in O(N): the end conditions s_N = e enter through their multiplier ν as
+/// the terminal cost νᵀ s_N, so each cost-to-go is ½ sᵀ P s + (a + B ν)ᵀ s and each command is
+/// affine in s and ν; the forward pass gives s_N = σ + Σ ν, and ν solves Σ ν = e − σ. The
+/// normal equations of the same least squares are dense in the N commands (every sample depends
+/// on all earlier commands): forming them took O(N³), 12 s at N = 1 000, and 80 GB at N = 10⁵.
 fn fit_axis(
     maps: &[AxisMap],
     s0: [f64; 3],
@@ -209,89 +215,106 @@ fn fit_axis(
     reference: impl Fn(usize, usize) -> f64,
     effort: f64,
 ) -> Option<Vec<f64>> {
-    // The state at the start of interval i as base + Σ_c sens[c] u_c.
-    let mut base = s0;
-    let mut sens = vec![[0.0; 3]; n];
-    let mut normal = vec![0.0; n * n];
-    let mut rhs = vec![0.0; n];
+    type M3 = [[f64; 3]; 3];
     let last = maps.len() - 1;
-    for i in 0..n {
-        for (j, (phi, gam)) in maps.iter().enumerate() {
+    let (phi, gam) = maps[last];
+    // Stage i's cost ½ zᵀ H z + hᵀ z in z = (s_i, u_i): H = 2 Σ_j w_j w_jᵀ + 2 effort e_u e_uᵀ,
+    // h = −2 Σ_j r_ij w_j, with w_j = (Φ_j row 0, Γ_j row 0) the sample's position map.
+    let stage = |i: usize| -> ([[f64; 4]; 4], [f64; 4]) {
+        let mut hm = [[0.0; 4]; 4];
+        let mut hv = [0.0; 4];
+        for (j, (pj, gj)) in maps.iter().enumerate() {
             if i + 1 == n && j == last {
                 break; // the end conditions fix the last point
             }
-            let row: Vec<f64> = (0..n)
-                .map(|c| (0..3).map(|r| phi[0][r] * sens[c][r]).sum::<f64>() + if c == i { gam[0] } else { 0.0 })
-                .collect();
-            let target = reference(i, j) - (0..3).map(|r| phi[0][r] * base[r]).sum::<f64>();
-            for (a, &ra) in row.iter().enumerate().filter(|(_, r)| **r != 0.0) {
-                rhs[a] += ra * target;
-                for (b, &rb) in row.iter().enumerate() {
-                    normal[a * n + b] += ra * rb;
+            let w = [pj[0][0], pj[0][1], pj[0][2], gj[0]];
+            let r = reference(i, j);
+            for a in 0..4 {
+                hv[a] -= 2.0 * r * w[a];
+                for b in 0..4 {
+                    hm[a][b] += 2.0 * w[a] * w[b];
                 }
             }
         }
-        let (phi, gam) = &maps[last];
-        base = apply(phi, &[0.0; 3], &base, 0.0);
-        for (c, sc) in sens.iter_mut().enumerate() {
-            *sc = apply(phi, gam, sc, if c == i { 1.0 } else { 0.0 });
+        hm[3][3] += 2.0 * effort;
+        (hm, hv)
+    };
+    // Backward: V_i(s) = ½ sᵀ P s + (a + B ν)ᵀ s; u_i = K s + k + kν ν.
+    let mut pm: M3 = [[0.0; 3]; 3];
+    let mut av = [0.0; 3];
+    let mut bm: M3 = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+    let mut gains = vec![([0.0; 3], 0.0, [0.0; 3]); n];
+    for i in (0..n).rev() {
+        let (hm, hv) = stage(i);
+        // P Φ and P Γ.
+        let p_phi: M3 = std::array::from_fn(|r| std::array::from_fn(|c| (0..3).map(|k| pm[r][k] * phi[k][c]).sum()));
+        let p_gam: [f64; 3] = std::array::from_fn(|r| (0..3).map(|k| pm[r][k] * gam[k]).sum());
+        let sss: M3 = std::array::from_fn(|r| {
+            std::array::from_fn(|c| hm[r][c] + (0..3).map(|k| phi[k][r] * p_phi[k][c]).sum::<f64>())
+        });
+        let ssu: [f64; 3] = std::array::from_fn(|r| hm[r][3] + (0..3).map(|k| phi[k][r] * p_gam[k]).sum::<f64>());
+        let ruu = hm[3][3] + (0..3).map(|k| gam[k] * p_gam[k]).sum::<f64>();
+        if ruu.is_nan() || ruu <= 0.0 {
+            return None;
         }
+        // Linear terms: s part hs + Φᵀ(a + Bν), u part hu + Γᵀ(a + Bν).
+        let ls: [f64; 3] = std::array::from_fn(|r| hv[r] + (0..3).map(|k| phi[k][r] * av[k]).sum::<f64>());
+        let lsb: M3 = std::array::from_fn(|r| std::array::from_fn(|c| (0..3).map(|k| phi[k][r] * bm[k][c]).sum()));
+        let lu = hv[3] + (0..3).map(|k| gam[k] * av[k]).sum::<f64>();
+        let lub: [f64; 3] = std::array::from_fn(|c| (0..3).map(|k| gam[k] * bm[k][c]).sum());
+        let gain: [f64; 3] = std::array::from_fn(|c| -ssu[c] / ruu);
+        gains[i] = (gain, -lu / ruu, std::array::from_fn(|c| -lub[c] / ruu));
+        pm = std::array::from_fn(|r| std::array::from_fn(|c| sss[r][c] - ssu[r] * ssu[c] / ruu));
+        av = std::array::from_fn(|r| ls[r] - ssu[r] * lu / ruu);
+        bm = std::array::from_fn(|r| std::array::from_fn(|c| lsb[r][c] - ssu[r] * lub[c] / ruu));
     }
-    for a in 0..n {
-        normal[a * n + a] += effort;
+    // Forward: s_i = σ + Σ ν.
+    let mut sigma = s0;
+    let mut sig_nu: M3 = [[0.0; 3]; 3];
+    for &(gain, k0, knu) in &gains {
+        let u0 = k0 + (0..3).map(|c| gain[c] * sigma[c]).sum::<f64>();
+        let unu: [f64; 3] = std::array::from_fn(|c| knu[c] + (0..3).map(|k| gain[k] * sig_nu[k][c]).sum::<f64>());
+        sigma = apply(&phi, &gam, &sigma, u0);
+        sig_nu = std::array::from_fn(|r| {
+            std::array::from_fn(|c| (0..3).map(|k| phi[r][k] * sig_nu[k][c]).sum::<f64>() + gam[r] * unu[c])
+        });
     }
-    let l = cholesky(normal, n)?;
-    let z = cholesky_solve(&l, rhs, n);
-    // X = M⁻¹ Cᵀ, column r for end row r (C's row r is sens[·][r]).
-    let x: Vec<Vec<f64>> = (0..3).map(|r| cholesky_solve(&l, sens.iter().map(|sc| sc[r]).collect(), n)).collect();
-    let dot = |r: usize, v: &[f64]| sens.iter().zip(v).map(|(sc, vi)| sc[r] * vi).sum::<f64>();
-    let schur: Vec<f64> = (0..3).flat_map(|r| (0..3).map(move |q| (r, q))).map(|(r, q)| dot(r, &x[q])).collect();
-    let resid: Vec<f64> = (0..3).map(|r| dot(r, &z) - (end[r] - base[r])).collect();
-    let ls = cholesky(schur, 3)?;
-    let nu = cholesky_solve(&ls, resid, 3);
-    let u: Vec<f64> = (0..n).map(|c| z[c] - (0..3).map(|r| x[r][c] * nu[r]).sum::<f64>()).collect();
+    let nu = solve3(sig_nu, std::array::from_fn(|r| end[r] - sigma[r]))?;
+    let mut s = s0;
+    let mut u = Vec::with_capacity(n);
+    for &(gain, k0, knu) in &gains {
+        let ui = k0 + (0..3).map(|c| gain[c] * s[c] + knu[c] * nu[c]).sum::<f64>();
+        s = apply(&phi, &gam, &s, ui);
+        u.push(ui);
+    }
     u.iter().all(|v| v.is_finite()).then_some(u)
 }
 
-/// The lower Cholesky factor (row-major n × n) of a symmetric positive definite `a`; `None`
-/// when a pivot is not positive.
-fn cholesky(mut a: Vec<f64>, n: usize) -> Option<Vec<f64>> {
-    for j in 0..n {
-        let mut d = a[j * n + j];
-        for k in 0..j {
-            d -= a[j * n + k] * a[j * n + k];
-        }
-        if d.is_nan() || d <= 0.0 {
+/// x with A x = b by Gaussian elimination with partial pivoting; `None` when A is singular (a
+/// pivot below 10⁻¹² of A's largest entry).
+fn solve3(mut a: [[f64; 3]; 3], mut b: [f64; 3]) -> Option<[f64; 3]> {
+    let scale = a.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
+    for c in 0..3 {
+        let p = (c..3).max_by(|&i, &j| a[i][c].abs().total_cmp(&a[j][c].abs()))?;
+        let pivot = a[p][c].abs();
+        if pivot.is_nan() || pivot <= 1e-12 * scale {
             return None;
         }
-        let d = d.sqrt();
-        a[j * n + j] = d;
-        for i in j + 1..n {
-            let mut v = a[i * n + j];
-            for k in 0..j {
-                v -= a[i * n + k] * a[j * n + k];
+        a.swap(c, p);
+        b.swap(c, p);
+        for r in c + 1..3 {
+            let f = a[r][c] / a[c][c];
+            for k in c..3 {
+                a[r][k] -= f * a[c][k];
             }
-            a[i * n + j] = v / d;
+            b[r] -= f * b[c];
         }
     }
-    Some(a)
-}
-
-/// Solves L Lᵀ x = b for the factor of [`cholesky`].
-fn cholesky_solve(l: &[f64], mut b: Vec<f64>, n: usize) -> Vec<f64> {
-    for i in 0..n {
-        for k in 0..i {
-            b[i] -= l[i * n + k] * b[k];
-        }
-        b[i] /= l[i * n + i];
+    let mut x = [0.0; 3];
+    for r in (0..3).rev() {
+        x[r] = (b[r] - (r + 1..3).map(|k| a[r][k] * x[k]).sum::<f64>()) / a[r][r];
     }
-    for i in (0..n).rev() {
-        for k in i + 1..n {
-            b[i] -= l[k * n + i] * b[k];
-        }
-        b[i] /= l[i * n + i];
-    }
-    b
+    Some(x)
 }
 
 #[cfg(test)]
@@ -371,5 +394,123 @@ mod tests {
         }
         let (_, y) = tracking_guess(&p, &path, 3, 12.0, 40, &y0);
         assert!((y[3][0] - 3.0).abs() < 1e-6, "three intervals end at the goal: {:?}", y[3]);
+    }
+
+    /// The same least squares by its dense normal equations (the fit before the Riccati
+    /// recursion), as the reference.
+    fn dense_fit(
+        maps: &[AxisMap],
+        s0: [f64; 3],
+        end: [f64; 3],
+        n: usize,
+        reference: impl Fn(usize, usize) -> f64,
+        effort: f64,
+    ) -> Option<Vec<f64>> {
+        // The state at the start of interval i as base + Σ_c sens[c] u_c.
+        let mut base = s0;
+        let mut sens = vec![[0.0; 3]; n];
+        let mut normal = vec![0.0; n * n];
+        let mut rhs = vec![0.0; n];
+        let last = maps.len() - 1;
+        for i in 0..n {
+            for (j, (phi, gam)) in maps.iter().enumerate() {
+                if i + 1 == n && j == last {
+                    break; // the end conditions fix the last point
+                }
+                let row: Vec<f64> = (0..n)
+                    .map(|c| (0..3).map(|r| phi[0][r] * sens[c][r]).sum::<f64>() + if c == i { gam[0] } else { 0.0 })
+                    .collect();
+                let target = reference(i, j) - (0..3).map(|r| phi[0][r] * base[r]).sum::<f64>();
+                for (a, &ra) in row.iter().enumerate().filter(|(_, r)| **r != 0.0) {
+                    rhs[a] += ra * target;
+                    for (b, &rb) in row.iter().enumerate() {
+                        normal[a * n + b] += ra * rb;
+                    }
+                }
+            }
+            let (phi, gam) = &maps[last];
+            base = apply(phi, &[0.0; 3], &base, 0.0);
+            for (c, sc) in sens.iter_mut().enumerate() {
+                *sc = apply(phi, gam, sc, if c == i { 1.0 } else { 0.0 });
+            }
+        }
+        for a in 0..n {
+            normal[a * n + a] += effort;
+        }
+        let l = cholesky(normal, n)?;
+        let z = cholesky_solve(&l, rhs, n);
+        // X = M⁻¹ Cᵀ, column r for end row r (C's row r is sens[·][r]).
+        let x: Vec<Vec<f64>> = (0..3).map(|r| cholesky_solve(&l, sens.iter().map(|sc| sc[r]).collect(), n)).collect();
+        let dot = |r: usize, v: &[f64]| sens.iter().zip(v).map(|(sc, vi)| sc[r] * vi).sum::<f64>();
+        let schur: Vec<f64> = (0..3).flat_map(|r| (0..3).map(move |q| (r, q))).map(|(r, q)| dot(r, &x[q])).collect();
+        let resid: Vec<f64> = (0..3).map(|r| dot(r, &z) - (end[r] - base[r])).collect();
+        let ls = cholesky(schur, 3)?;
+        let nu = cholesky_solve(&ls, resid, 3);
+        let u: Vec<f64> = (0..n).map(|c| z[c] - (0..3).map(|r| x[r][c] * nu[r]).sum::<f64>()).collect();
+        u.iter().all(|v| v.is_finite()).then_some(u)
+    }
+
+    /// The lower Cholesky factor (row-major n × n) of a symmetric positive definite `a`; `None`
+    /// when a pivot is not positive.
+    fn cholesky(mut a: Vec<f64>, n: usize) -> Option<Vec<f64>> {
+        for j in 0..n {
+            let mut d = a[j * n + j];
+            for k in 0..j {
+                d -= a[j * n + k] * a[j * n + k];
+            }
+            if d.is_nan() || d <= 0.0 {
+                return None;
+            }
+            let d = d.sqrt();
+            a[j * n + j] = d;
+            for i in j + 1..n {
+                let mut v = a[i * n + j];
+                for k in 0..j {
+                    v -= a[i * n + k] * a[j * n + k];
+                }
+                a[i * n + j] = v / d;
+            }
+        }
+        Some(a)
+    }
+
+    /// Solves L Lᵀ x = b for the factor of [`cholesky`].
+    fn cholesky_solve(l: &[f64], mut b: Vec<f64>, n: usize) -> Vec<f64> {
+        for i in 0..n {
+            for k in 0..i {
+                b[i] -= l[i * n + k] * b[k];
+            }
+            b[i] /= l[i * n + i];
+        }
+        for i in (0..n).rev() {
+            for k in i + 1..n {
+                b[i] -= l[k * n + i] * b[k];
+            }
+            b[i] /= l[i * n + i];
+        }
+        b
+    }
+
+    #[test]
+    fn the_riccati_fit_is_the_least_squares_fit() {
+        let p = VehicleParams::default();
+        let axes = [
+            AxisModel { k: p.gravity, tau: p.tau_att, damping: p.drag / p.mass },
+            AxisModel { k: 1.0 / p.mass, tau: p.tau_thr, damping: p.drag / p.mass },
+        ];
+        for (m, lin) in axes.iter().enumerate() {
+            for n in [3, 4, 7, 10, 22, 40] {
+                let (h, substeps) = (3.0, 60);
+                let maps = lin.maps(h / substeps as f64, &[15, 30, 45, 60]);
+                let reference = |i: usize, j: usize| (0.3 * (i as f64 + 0.25 * j as f64)).sin() * 4.0 + m as f64;
+                let (s0, end) = ([0.5, -0.2, 0.01], [2.0, 0.0, 0.0]);
+                let fast = fit_axis(&maps, s0, end, n, reference, 1e-2).expect("a fit");
+                let dense = dense_fit(&maps, s0, end, n, reference, 1e-2).expect("a fit");
+                let scale = dense.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+                for (a, b) in fast.iter().zip(&dense) {
+                    assert!((a - b).abs() <= 1e-8 * scale, "axis {m}, N = {n}: {a} vs {b}");
+                }
+            }
+        }
     }
 }
