@@ -112,3 +112,22 @@ fn a_replan_after_a_failure_at_a_hover_takes_the_large_penalty() {
     assert!(!without.reached, "without the large penalty the flight should stop at a hover");
     assert!(without.message.as_deref().unwrap_or("").contains("ten replans"), "{:?}", without.message);
 }
+
+/// A plan cut short at two SQP iterations can end within the verifier's tolerances but not at
+/// rest (up to 2 cm/s). TWOSTOREY seed 2 accepted such a plan, ten replans then failed at its
+/// end, and the hover commands held meanwhile let the vehicle climb to 0.20 m under the ceiling
+/// (d_min 0.4). A replan whose end could drift that way while held is now refused, and this
+/// flight reaches its goal, safe throughout.
+#[test]
+fn a_plan_whose_held_hover_would_drift_into_the_mesh_is_refused() {
+    use hoverplan::plan::fly;
+    use hoverplan::verify::verify;
+    let s = Scenario::resolve("twostorey").unwrap();
+    let f = fly(&s, 2, &two_iterations_per_replan());
+    let set = &s.settings;
+    let y0 = hoverplan::model::hover_state(&set.vehicle, set.start, 0.0);
+    let (rep, _) = verify(&s.env, &set.vehicle, &y0, &f.controls, f.interval, set.goal, set.d_min);
+    assert!(rep.min_clearance >= set.d_min, "the flight came to {} m of the mesh", rep.min_clearance);
+    assert!(f.reached, "{:?}", f.message);
+    assert!(rep.safe, "{rep:?}");
+}
