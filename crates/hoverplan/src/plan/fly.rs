@@ -5,7 +5,8 @@
 //! held plan goes on, which at worst brings the vehicle to a safe hover at its sub-goal.
 
 use super::{arc_length_guess, transcription_of};
-use crate::env::Vec3;
+use crate::env::geometry::distance_to_segment;
+use crate::env::{Environment, Vec3};
 use crate::model::{hover_control, hover_state, position, rk4_states, speed, Control, State, VehicleParams};
 use crate::nlp::{solve_configured_from, SolverStatus, SqpState};
 use crate::roadmap::{find_path, path_length, point_at_arc_length};
@@ -346,6 +347,41 @@ fn hold_drift(p: &VehicleParams, end: &State) -> f64 {
     }
 }
 
+/// Does the vehicle keep `d_min` from the mesh while it holds hover commands from `end`, for
+/// as long as it holds them? Cheaply when the end's clearance exceeds d_min by the whole
+/// [`hold_drift`] (a bound in every direction); otherwise by flying the hold for
+/// [`HOLD_CHECK`] drag time constants in one-second pieces, each checked as its chord with the
+/// arc's deviation from it as margin, and bounding what drift remains after that the same way.
+fn hold_keeps_clear(env: &Environment, p: &VehicleParams, end: &State, d_min: f64) -> bool {
+    let clearance = env.point_clearance(position(end));
+    if clearance >= d_min + hold_drift(p, end) {
+        return true;
+    }
+    if clearance < d_min || p.drag <= 0.0 {
+        return false;
+    }
+    let seconds = (HOLD_CHECK * p.mass / p.drag).ceil().min(1e4) as usize;
+    let u = hover_control(p);
+    let mut y = *end;
+    for _ in 0..seconds {
+        let states = rk4_states(p, &y, &u, 1.0, HOLD_SUBSTEPS);
+        let (a, b) = (position(&y), position(states.last().expect("non-empty")));
+        let deviation = states.iter().map(|s| distance_to_segment(position(s), a, b)).fold(0.0, f64::max);
+        if env.segment_clearance(a, b).distance < d_min + 2.0 * deviation + 1e-9 {
+            return false;
+        }
+        y = *states.last().expect("non-empty");
+    }
+    env.point_clearance(position(&y)) >= d_min + hold_drift(p, &y)
+}
+
+/// How many drag time constants [`hold_keeps_clear`] flies the hold for before bounding the
+/// rest: after five, e⁻⁵ (under 1 %) of the drift is left.
+const HOLD_CHECK: f64 = 5.0;
+
+/// RK4 steps per second of the flown hold in [`hold_keeps_clear`].
+const HOLD_SUBSTEPS: usize = 20;
+
 /// [`holds_hover`]'s largest tilt (rad) and thrust error (N).
 fn hover_tolerances(p: &VehicleParams) -> (f64, f64) {
     (END_VEL_TOL / (p.gravity * p.tau_att), END_VEL_TOL * p.mass / p.tau_thr)
@@ -414,8 +450,7 @@ fn replan(
     let end = rollout.last().expect("non-empty");
     // Held with hover commands after its end (while replans fail), the vehicle drifts: the
     // whole drift must keep d_min too.
-    let drift_clear = || scenario.env.point_clearance(position(end)) >= set.d_min + hold_drift(p, end);
-    if !rv.safe || !holds_hover(p, end) || !drift_clear() {
+    if !rv.safe || !holds_hover(p, end) || !hold_keeps_clear(&scenario.env, p, end, set.d_min) {
         return (Err("unsafe".into()), rep.iterations, last);
     }
     (Ok(controls), rep.iterations, None)
@@ -512,5 +547,37 @@ mod tests {
             "{flown} vs {coast}"
         );
         assert_eq!(hold_drift(&p, &hover), 0.0);
+    }
+
+    /// A floor (z = 0) and a hover 0.45 m above it, d_min 0.4: sinking at 1 cm/s the hold would
+    /// coast 0.18 m and is refused; sliding along the floor at the same speed it keeps its
+    /// height, which the worst-direction bound alone cannot tell, and flying the hold accepts it;
+    /// climbing away it is accepted too.
+    #[test]
+    fn a_hold_is_clear_when_its_drift_keeps_d_min_whichever_way_it_goes() {
+        use crate::env::TriangleSoup;
+        let soup = TriangleSoup {
+            vertices: vec![[-100.0, -100.0, 0.0], [100.0, -100.0, 0.0], [0.0, 100.0, 0.0]],
+            triangles: vec![[0, 1, 2]],
+        };
+        let env = Environment::from_soup(&soup, std::path::Path::new("floor")).unwrap();
+        let p = VehicleParams::default();
+        let hover = hover_state(&p, [0.0, 0.0, 0.45], 0.0);
+        assert!(hold_keeps_clear(&env, &p, &hover, 0.4));
+        let with_velocity = |v: [f64; 3]| {
+            let mut y = hover;
+            y[3..6].copy_from_slice(&v);
+            y
+        };
+        let (sink, slide, climb) =
+            (with_velocity([0.0, 0.0, -0.01]), with_velocity([0.01, 0.0, 0.0]), with_velocity([0.0, 0.0, 0.01]));
+        for y in [&sink, &slide] {
+            assert!(0.45 < 0.4 + hold_drift(&p, y), "the bound alone would refuse it");
+        }
+        assert!(!hold_keeps_clear(&env, &p, &sink, 0.4));
+        assert!(hold_keeps_clear(&env, &p, &slide, 0.4));
+        assert!(hold_keeps_clear(&env, &p, &climb, 0.4));
+        // Already inside d_min: refused whatever the drift.
+        assert!(!hold_keeps_clear(&env, &p, &hover_state(&p, [0.0, 0.0, 0.39], 0.0), 0.4));
     }
 }
