@@ -24,7 +24,8 @@ const FIT_SAMPLES: usize = 4;
 /// Weight of the commands' effort (times J's weights W) against the squared path error in m² at
 /// each fitted point. Measured as [`FIT_SAMPLES`]: 10⁻³ gave 13.8 / 11.4 iterations, 10⁻² 13.7 /
 /// 11.3, 10⁻¹ 14.1 / 11.8, 1 14.4 / 11.6, 10² 15.2 / 12.0 (CAVE 29–50 at every weight): the
-/// fit is insensitive to it; it keeps the normal equations definite.
+/// fit is insensitive to it; it keeps each stage's command weight positive (the Riccati
+/// recursion divides by it).
 const FIT_EFFORT: f64 = 1e-2;
 
 /// Intervals over which the tracking guess's time-parametrization accelerates from rest at the
@@ -62,10 +63,11 @@ fn arc_length_at(t: f64, tf: f64, total: f64, ramp: f64) -> f64 {
 /// linear in the interval's start state and command, so each axis is a least-squares problem in
 /// its N commands: the flown position at [`FIT_SAMPLES`] points per interval against the path,
 /// plus a small effort term ([`FIT_EFFORT`]), subject to ending at rest at the goal (three
-/// equalities, solved exactly through their Schur complement). The knots are that model's
-/// states, so an interval's defect is only eq. 1's nonlinearity; the thrust command is divided
-/// by cos θ cos φ so that its vertical part is the fitted one. Commands are clamped to their bounds (the knots follow the clamped commands).
-/// With fewer than three intervals (or should the fit fail) it is the paper's guess.
+/// equalities, met exactly through their multiplier in [`fit_axis`]'s Riccati recursion). The
+/// knots are that model's states, so an interval's defect is only eq. 1's nonlinearity; the
+/// thrust command is divided by cos θ cos φ so that its vertical part is the fitted one.
+/// Commands are clamped to their bounds (the knots follow the clamped commands). With fewer
+/// than three intervals (or should the fit fail) it is the paper's guess.
 ///
 /// The paper suggests tracking the path with a closed-loop controller in simulation; an earlier
 /// version of this guess did that with a minimum-jerk profile and forward shooting, and it needed
