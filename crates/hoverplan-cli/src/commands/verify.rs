@@ -90,4 +90,5 @@ fn print_report(rep: &hoverplan::verify::VerifyReport) {
         rep.end_speed,
         hoverplan::verify::END_VEL_TOL
     );
+    println!("  hover hold {:<4} hover commands held after the end keep d_min", ok(rep.hold_clear));
 }

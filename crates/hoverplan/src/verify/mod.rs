@@ -3,6 +3,7 @@
 //! the mesh with exact segment clearance between consecutive states, the state and control
 //! bounds, and the end hover at the goal.
 
+mod hold;
 mod plan_file;
 
 pub use plan_file::{PlanFile, PlanFileError, PlanRoadmap, PlanScenario};
@@ -10,6 +11,8 @@ pub use plan_file::{PlanFile, PlanFileError, PlanRoadmap, PlanScenario};
 use crate::env::{Environment, Vec3};
 use crate::model::{position, rk4_step, speed, Control, State, VehicleParams};
 use serde::Serialize;
+
+pub use hold::{hold_drift, hold_keeps_clear};
 
 /// Integration step of the verifier, s.
 pub const VERIFY_DT: f64 = 1e-3;
@@ -39,6 +42,9 @@ pub struct VerifyReport {
     pub end_speed: f64,
     /// Required clearance, m.
     pub d_min: f64,
+    /// Hover commands held after the end (as a vehicle does once its plan runs out) keep d_min
+    /// while whatever speed, tilt and thrust error the end has drifts it ([`hold_keeps_clear`]).
+    pub hold_clear: bool,
     /// Every check passed.
     pub safe: bool,
 }
@@ -141,11 +147,14 @@ pub fn verify(
     let end = states.last().expect("non-empty");
     let end_position_error = (position(end) - Vec3::from(goal)).length();
     let end_speed = speed(end);
+    let finite = states.iter().all(|s| s.iter().all(|v| v.is_finite()));
+    let hold_clear = finite && hold_keeps_clear(env, p, end, d_min);
     let safe = min_clearance >= d_min
         && worst.0 <= 1e-9
         && end_position_error <= END_POS_TOL
         && end_speed <= END_VEL_TOL
-        && states.iter().all(|s| s.iter().all(|v| v.is_finite()));
+        && finite
+        && hold_clear;
     let report = VerifyReport {
         min_clearance,
         min_clearance_time: k as f64 * dt,
@@ -156,6 +165,7 @@ pub fn verify(
         end_position_error,
         end_speed,
         d_min,
+        hold_clear,
         safe,
     };
     (report, states)
