@@ -13,6 +13,9 @@ fn a_tiny_budget_on_cave_stops_early_with_a_verified_plan_or_timeout() {
     // Budgets well inside the unlimited plan's own time, so that each one is reached (how
     // tightly it is kept, 10 % or 20 ms in release, is measured by the benchmark notes, not
     // asserted here: tests do not time the machine).
+    // The machine's speed can change between the unlimited run and these, so a larger share
+    // may not be reached after all (the solve then converges in time): at least one must be.
+    let mut stopped = 0;
     for share in [0.1, 0.25, 0.5] {
         let limit = share * full.timings.total;
         s.settings.time_limit = Some(limit);
@@ -21,15 +24,22 @@ fn a_tiny_budget_on_cave_stops_early_with_a_verified_plan_or_timeout() {
             PlanStatus::Timeout => {
                 assert!(p.controls.is_empty() && p.states.is_empty(), "an unverified plan was handed out");
                 assert!(p.message.as_deref().unwrap_or("").contains("time limit"), "{:?}", p.message);
+                stopped += 1;
             }
             PlanStatus::Success => {
-                // Stopped by the budget, with the best verified iterate so far.
+                // Stopped by the budget with the best verified iterate so far, or converged
+                // within it: verified either way.
                 assert!(p.verification.as_ref().is_some_and(|v| v.safe));
-                assert_eq!(p.solver.status, Some(SolverStatus::Timeout));
+                match p.solver.status {
+                    Some(SolverStatus::Timeout) => stopped += 1,
+                    Some(SolverStatus::Converged | SolverStatus::Acceptable) => {}
+                    other => panic!("budget {limit} s: success with solver status {other:?}"),
+                }
             }
             other => panic!("budget {limit} s gave {other:?}"),
         }
     }
+    assert!(stopped > 0, "no budget stopped the planner");
 }
 
 #[test]
