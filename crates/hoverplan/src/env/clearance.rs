@@ -163,6 +163,11 @@ impl Environment {
         self.mesh.distance_to_local_point(p, false)
     }
 
+    /// The exact clearance of segment `ab` from triangle `id` alone.
+    pub fn segment_triangle_clearance(&self, a: Vec3, b: Vec3, id: u32) -> SegmentClearance {
+        super::geometry::segment_triangle(a, b, self.triangle(id)).into()
+    }
+
     /// distα(L_ab) with its witness points.
     pub fn segment_clearance(&self, a: Vec3, b: Vec3) -> SegmentClearance {
         // The mesh has at least one triangle, so an unbounded query always finds one.
@@ -249,7 +254,7 @@ impl Environment {
             Gathered { out: Vec::new(), smallest: BinaryHeap::new(), cap_len: q.cap.max(1), best: f64::INFINITY };
         let hint = hint.filter(|&id| (id as usize) < self.mesh.indices().len());
         if let Some(id) = hint {
-            let c = SegmentClearance::from(super::geometry::segment_triangle(a, b, self.triangle(id)));
+            let c = self.segment_triangle_clearance(a, b, id);
             if c.distance <= q.max_dist {
                 g.push(id, c);
             }

@@ -135,8 +135,8 @@ pub struct SolverSettings {
     pub tol_step: f64,
     /// Acceptable convergence when the constraints hold and J fell by less than this fraction
     /// over the last five iterations (and rose by at most a fifth: a J still rising while the
-    /// solve restores feasibility has not stalled). Near a wall the SQP can go on sliding the path along it
-    /// for dozens of iterations of 1–3 cm steps, each lowering J by a few 0.01 %: from 1e-3 to
+    /// solve restores feasibility has not stalled). Near a wall the SQP can go on sliding the
+    /// path along it for dozens of iterations of 1–3 cm steps, each lowering J by a few 0.01 %: from 1e-3 to
     /// 3e-3, `bench --seeds 1..100 --threads 2` took mean iterations from 13.6 / 24.4 / 15.0 /
     /// 33.0 to 13.1 / 22.2 / 12.8 / 24.6 (SIMPLE, MAZE, TWOSTOREY, CAVE), 100/100 either way,
     /// for J +0.01 % at the median (mean +1.0 % on CAVE, where 12 seeds end more than 1 % higher,

@@ -581,10 +581,13 @@ fn objective_stalled(history: &[IterationLog], cost: f64, set: &SolverSettings) 
 /// [`objective_stalled`] at a point whose violations are small enough for [`project`] to
 /// remove.
 fn stalled(history: &[IterationLog], ev: &Evaluation, set: &SolverSettings) -> bool {
-    !ev.incomplete
-        && ev.max_defect <= set.acceptable_violation
-        && ev.max_collision <= set.acceptable_violation
-        && objective_stalled(history, ev.cost, set)
+    nearly_feasible(ev, set) && objective_stalled(history, ev.cost, set)
+}
+
+/// A complete evaluation with every defect and collision violation within
+/// `acceptable_violation`.
+fn nearly_feasible(ev: &Evaluation, set: &SolverSettings) -> bool {
+    !ev.incomplete && ev.max_defect <= set.acceptable_violation && ev.max_collision <= set.acceptable_violation
 }
 
 /// Newton steps from x onto the constraints: the least-change correction of the defects and
@@ -614,10 +617,7 @@ fn project(
 /// Within the acceptable tolerances (IPOPT's "solved to acceptable level"): small enough
 /// violations and stationarity that stopping there loses nothing the verifier would not catch.
 fn acceptable(ev: &Evaluation, stationarity: f64, set: &SolverSettings) -> bool {
-    !ev.incomplete
-        && ev.max_defect <= set.acceptable_violation
-        && ev.max_collision <= set.acceptable_violation
-        && stationarity <= set.acceptable_stationarity
+    nearly_feasible(ev, set) && stationarity <= set.acceptable_stationarity
 }
 
 /// Collision rows farther than this beyond the required distance cannot become active within

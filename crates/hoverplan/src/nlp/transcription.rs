@@ -656,11 +656,7 @@ impl Transcription<'_> {
                             match class[ka] {
                                 Chords::Clear => continue,
                                 Chords::Far(id) => {
-                                    let c = SegmentClearance::from(crate::env::geometry::segment_triangle(
-                                        a,
-                                        b,
-                                        self.env.triangle(id),
-                                    ));
+                                    let c = self.env.segment_triangle_clearance(a, b, id);
                                     if c.distance <= reach {
                                         let (v, ga, gb) = clear_piece(&c, d_req);
                                         cands.push((u64::from(id), ka, kb, v, ga, gb));

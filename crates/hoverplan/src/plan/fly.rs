@@ -10,7 +10,7 @@ use crate::model::{hover_control, hover_state, position, rk4_states, speed, Cont
 use crate::nlp::{solve_configured_from, SolverStatus, SqpState};
 use crate::roadmap::{find_path, path_length, point_at_arc_length};
 use crate::scenario::Scenario;
-use crate::verify::{self, END_POS_TOL, END_VEL_TOL};
+use crate::verify::{self, hover_tolerances, END_POS_TOL, END_VEL_TOL};
 use serde::Serialize;
 use std::time::{Duration, Instant};
 
@@ -314,11 +314,6 @@ impl Resume {
 fn holds_hover(p: &VehicleParams, end: &State) -> bool {
     let (tilt, thrust) = hover_tolerances(p);
     end[6].abs() <= tilt && end[7].abs() <= tilt && (end[9] - p.hover_thrust()).abs() <= thrust
-}
-
-/// [`holds_hover`]'s largest tilt (rad) and thrust error (N).
-fn hover_tolerances(p: &VehicleParams) -> (f64, f64) {
-    (END_VEL_TOL / (p.gravity * p.tau_att), END_VEL_TOL * p.mass / p.tau_thr)
 }
 
 /// See [`Resume::continues`]: 5 cm, 5 cm/s, 0.05 rad, 0.05 N.

@@ -6,6 +6,7 @@
 use crate::env::geometry::distance_to_segment;
 use crate::env::Environment;
 use crate::model::{hover_control, position, rk4_states, State, VehicleParams};
+use crate::verify::END_VEL_TOL;
 
 /// How far the vehicle can drift from a plan's end state `end` while it holds hover commands
 /// (as it does until a replan is accepted, for as long as they fail), m: a bound on the whole
@@ -65,6 +66,13 @@ pub fn hold_keeps_clear(env: &Environment, p: &VehicleParams, end: &State, d_min
     env.point_clearance(position(&y)) >= d_min + hold_drift(p, &y)
 }
 
+/// The largest tilt (rad) and thrust error (N) whose lag adds at most the verifier's end speed
+/// tolerance: the attitude and thrust lag their commands (τ_att, τ_thr), so a tilt θ adds about
+/// g θ τ_att of speed and a thrust error ΔT about ΔT τ_thr / m (`plan::fly`'s hover check).
+pub(crate) fn hover_tolerances(p: &VehicleParams) -> (f64, f64) {
+    (END_VEL_TOL / (p.gravity * p.tau_att), END_VEL_TOL * p.mass / p.tau_thr)
+}
+
 /// How many drag time constants [`hold_keeps_clear`] flies the hold for before bounding the
 /// rest: after five, e⁻⁵ (under 1 %) of the drift is left.
 const HOLD_CHECK: f64 = 5.0;
@@ -79,8 +87,17 @@ const HOLD_SUBSTEPS: usize = 20;
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::env::TriangleSoup;
     use crate::model::hover_state;
-    use crate::verify::END_VEL_TOL;
+
+    /// One large triangle in the plane z = 0.
+    fn floor() -> Environment {
+        let soup = TriangleSoup {
+            vertices: vec![[-100.0, -100.0, 0.0], [100.0, -100.0, 0.0], [0.0, 100.0, 0.0]],
+            triangles: vec![[0, 1, 2]],
+        };
+        Environment::from_soup(&soup, std::path::Path::new("floor")).unwrap()
+    }
 
     /// The drift bound holds for ends within and beyond the hover tolerances: hover commands
     /// from each end, flown for ten drag time constants, never take the vehicle farther from
@@ -91,7 +108,7 @@ mod tests {
         let p = VehicleParams::default();
         let hover = hover_state(&p, [0.0, 0.0, 2.0], 0.0);
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
-        let (tilt, thrust) = (END_VEL_TOL / (p.gravity * p.tau_att), END_VEL_TOL * p.mass / p.tau_thr);
+        let (tilt, thrust) = hover_tolerances(&p);
         let tau_v = p.mass / p.drag;
         for trial in 0..40 {
             let scale = if trial < 20 { 1.0 } else { 20.0 };
@@ -124,12 +141,7 @@ mod tests {
     /// climbing away it is accepted too.
     #[test]
     fn a_hold_is_clear_when_its_drift_keeps_d_min_whichever_way_it_goes() {
-        use crate::env::TriangleSoup;
-        let soup = TriangleSoup {
-            vertices: vec![[-100.0, -100.0, 0.0], [100.0, -100.0, 0.0], [0.0, 100.0, 0.0]],
-            triangles: vec![[0, 1, 2]],
-        };
-        let env = Environment::from_soup(&soup, std::path::Path::new("floor")).unwrap();
+        let env = floor();
         let p = VehicleParams::default();
         let hover = hover_state(&p, [0.0, 0.0, 0.45], 0.0);
         assert!(hold_keeps_clear(&env, &p, &hover, 0.4));
@@ -156,13 +168,8 @@ mod tests {
     /// safe. The same second a little over the hover thrust climbs away and is.
     #[test]
     fn a_plan_is_safe_only_if_the_hover_held_after_it_keeps_d_min() {
-        use crate::env::TriangleSoup;
         use crate::verify::{dense_rollout, verify, END_POS_TOL};
-        let soup = TriangleSoup {
-            vertices: vec![[-100.0, -100.0, 0.0], [100.0, -100.0, 0.0], [0.0, 100.0, 0.0]],
-            triangles: vec![[0, 1, 2]],
-        };
-        let env = Environment::from_soup(&soup, std::path::Path::new("floor")).unwrap();
+        let env = floor();
         let p = VehicleParams::default();
         let y0 = hover_state(&p, [0.0, 0.0, 0.45], 0.0);
         for (dt, safe) in [(-0.02, false), (0.02, true)] {

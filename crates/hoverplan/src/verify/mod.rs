@@ -12,6 +12,7 @@ use crate::env::{Environment, Vec3};
 use crate::model::{position, rk4_step, speed, Control, State, VehicleParams};
 use serde::Serialize;
 
+pub(crate) use hold::hover_tolerances;
 pub use hold::{hold_drift, hold_keeps_clear};
 
 /// Integration step of the verifier, s.
