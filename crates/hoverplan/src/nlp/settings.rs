@@ -178,9 +178,10 @@ pub struct SolverSettings {
     /// collision rows into each QP, and every scenario's median plan time grew.
     pub second_order_correction: bool,
     /// When J has stalled by the `tol_objective` test while the violation is still above the
-    /// tolerances but within `acceptable_violation`, take up to three Newton steps from x onto
-    /// the linearized constraints (the least-change correction of `second_order_correction`)
-    /// and, if they reach the tolerances, stop there as converged. Without it the SQP creeps on
+    /// tolerances but within 3 cm (`nlp::sqp`'s `PROJECT_VIOLATION`), take up to three Newton
+    /// steps from x onto the linearized constraints (the least-change correction of
+    /// `second_order_correction`) and, if they reach the tolerances at a J at most 2 % higher,
+    /// stop there as converged. Without it the SQP creeps on
     /// with a small trust region until an iterate is feasible by itself. `hoverplan bench
     /// --seeds 1..100 --threads 2`: 100/100 on all four either way; mean iterations SIMPLE 13.7
     /// → 11.3, MAZE 16.5 → 13.8, TWOSTOREY 13.5 → 13.1, CAVE 23.4 → 13.8; J unchanged on the

@@ -186,6 +186,24 @@ const STALL_RISE: f64 = 0.2;
 /// tolerances.
 const PROJECTIONS: usize = 3;
 
+/// A stalled iterate is projected ([`project`]) when every defect and collision violation is
+/// within this (m, or the state's other units). On MAZE the J test stalls while the violation
+/// still creeps down from a few cm, one iteration of small steps per halving: seed 3 stalls at
+/// 2.7 · 10⁻², and until its violation fell below `acceptable_violation` (10⁻³, the limit before)
+/// it took eight iterations more. `bench --seeds 1..100 --threads 2`, mean iterations summed over
+/// attempts SIMPLE / MAZE / TWOSTOREY / CAVE, 10⁻³ → 3 · 10⁻² (with [`PROJECT_RISE`]):
+/// 11.3 / 13.7 / 13.1 / 14.0 → 11.1 / 11.3 / 13.1 / 14.2 from the tracking guess, 11.6 / 22.0 /
+/// 12.6 / 13.0 → 11.2 / 21.3 / 12.6 / 13.3 from the paper's; 100/100 either way, J at most
+/// +1.7 % (MAZE's median +0.14 %). 10⁻¹: MAZE 11.1, J up to +3.3 %. Newton steps with the
+/// Jacobian re-evaluated at each projected point gave the same counts.
+const PROJECT_VIOLATION: f64 = 3e-2;
+
+/// A projection is taken only if its J is at most this fraction above x's: from violations of
+/// centimetres the least-change step onto the constraints can land far from the optimum. Without
+/// the limit, 8 of MAZE's seeds 1..100 stopped after six iterations at a J 7 % to 227 times the
+/// one reached without projecting.
+const PROJECT_RISE: f64 = 0.02;
+
 /// Defects all within this (m, or m/s, rad, N: the unscaled state units) enter the QP as hard
 /// equalities, without their ℓ1 slack pairs. The pairs guard against linearizations the trust
 /// region cannot satisfy; defects this small close within any trust region the solver keeps
@@ -271,8 +289,9 @@ fn elastic_qp(
 /// stationarity residual within `tol_stationarity` with the trust region inactive, or
 /// (acceptable) when the violation is within tolerance and J fell by less than `tol_objective`
 /// (relative) over the last five iterations, or when J so stalls with the violation within
-/// `acceptable_violation` and Newton steps onto the constraints reach the tolerances
-/// (`project_stalled`; the solve ends at the projected point); `Infeasible` when the step vanishes with a
+/// [`PROJECT_VIOLATION`] and Newton steps onto the constraints reach the tolerances at a J at
+/// most [`PROJECT_RISE`] higher (`project_stalled`; the solve ends at the projected point);
+/// `Infeasible` when the step vanishes with a
 /// constraint violated; `MaxIterations`; `NumericalError` when a QP fails or no step decreases
 /// the merit.
 pub fn solve(tr: &Transcription, x0: &[f64], set: &SolverSettings, qp_solver: &mut dyn QpSolver) -> SolveReport {
@@ -346,7 +365,8 @@ fn run(
         // J has stalled while the constraints are nearly met: Newton steps onto them end the
         // solve there instead of creeping on (`project_stalled`).
         if set.project_stalled && !feasible_now && !late() && stalled(&pr.history, &ev, set) {
-            if let Some((xs, es)) = project(tr, &mut pr, &ev, &x, (&lo, &hi), &scales, set) {
+            let projected = project(tr, &mut pr, &ev, &x, (&lo, &hi), &scales, set);
+            if let Some((xs, es)) = projected.filter(|(_, es)| es.cost <= ev.cost + PROJECT_RISE * ev.cost.abs()) {
                 return pr.finish(SolverStatus::Converged, xs, it, &es);
             }
         }
@@ -579,9 +599,10 @@ fn objective_stalled(history: &[IterationLog], cost: f64, set: &SolverSettings) 
 }
 
 /// [`objective_stalled`] at a point whose violations are small enough for [`project`] to
-/// remove.
+/// remove ([`PROJECT_VIOLATION`]).
 fn stalled(history: &[IterationLog], ev: &Evaluation, set: &SolverSettings) -> bool {
-    nearly_feasible(ev, set) && objective_stalled(history, ev.cost, set)
+    let small = ev.max_defect <= PROJECT_VIOLATION && ev.max_collision <= PROJECT_VIOLATION;
+    !ev.incomplete && small && objective_stalled(history, ev.cost, set)
 }
 
 /// A complete evaluation with every defect and collision violation within

@@ -5,7 +5,7 @@ use hoverplan::env::{Environment, TriangleSoup, Vec3};
 use hoverplan::model::{hover_state, position, rk4_states};
 use hoverplan::nlp::qp::ClarabelQp;
 use hoverplan::nlp::transcription::KINK_REACH;
-use hoverplan::nlp::{solve, CollisionMode, Contact, InitialGuess, SolverStatus};
+use hoverplan::nlp::{solve, CollisionMode, Contact, InitialGuess, SolveReport, SolverSettings, SolverStatus};
 use hoverplan::plan::{plan, transcription, PlanStatus};
 use hoverplan::roadmap::find_path;
 use hoverplan::scenario::{builtin, Scenario};
@@ -391,9 +391,9 @@ fn a_collapsed_trust_region_far_from_feasible_ends_the_attempt() {
 fn seed_one_plans_match_their_committed_digests() {
     let expected: [(&str, u64); 4] = [
         ("simple", 0x86b5f893839f92cf),
-        ("maze", 0xf5509817fdfcc698),
+        ("maze", 0xf408192f5cc4fc89),
         ("twostorey", 0xbbec73f42f45739d),
-        ("cave", 0x59699dfd750eeafc),
+        ("cave", 0xb1a3a4c3e276339b),
     ];
     let mut got = Vec::new();
     for (name, want) in expected {
@@ -645,33 +645,55 @@ fn a_resumed_solve_continues_the_interrupted_one() {
     assert!(whole.resume.is_none(), "a converged solve leaves nothing to resume");
 }
 
+/// The solve of `name`'s `seed` with `project_stalled` (asserted on by default) and without,
+/// after checking that the projected one converged at a point within the tolerances, and the
+/// violation of the iterate the projection started from (both solves take the same iterates up
+/// to there).
+fn with_and_without_projection(name: &str, seed: u64) -> (SolveReport, SolveReport, f64) {
+    let s = Scenario::resolve(name).unwrap();
+    let set = &s.settings.solver;
+    assert!(set.project_stalled, "on by default");
+    let (_, r) = find_path(&s, seed);
+    let (tr, x0) = transcription(&s, &r.unwrap().refined);
+    let projected = solve(&tr, &x0, set, &mut ClarabelQp);
+    let mut off = set.clone();
+    off.project_stalled = false;
+    let crept = solve(&tr, &x0, &off, &mut ClarabelQp);
+    assert_eq!(projected.status, SolverStatus::Converged, "{name} {seed}");
+    let ev = tr.evaluate(&projected.x, false);
+    assert!(ev.max_defect <= set.tol_violation && ev.max_collision <= set.tol_clearance);
+    let from = crept.history[projected.iterations].max_violation;
+    (projected, crept, from)
+}
+
 /// SIMPLE seed 1's J stalls while its defects are still above the tolerance: Newton steps onto
 /// the constraints (`project_stalled`) end the solve there, at a point that meets the
 /// tolerances, in fewer iterations than the solve that creeps on until an iterate is feasible
 /// by itself, and the plan verifies.
 #[test]
 fn a_stalled_solve_ends_with_newton_steps_onto_the_constraints() {
-    let s = Scenario::resolve("simple").unwrap();
-    let set = &s.settings.solver;
-    assert!(set.project_stalled, "on by default");
-    let (_, r) = find_path(&s, 1);
-    let (tr, x0) = transcription(&s, &r.unwrap().refined);
-    let projected = solve(&tr, &x0, set, &mut ClarabelQp);
-    let mut off = set.clone();
-    off.project_stalled = false;
-    let crept = solve(&tr, &x0, &off, &mut ClarabelQp);
-    assert_eq!(projected.status, SolverStatus::Converged);
+    let (projected, crept, from) = with_and_without_projection("simple", 1);
     assert_eq!(crept.status, SolverStatus::Converged);
     assert!(projected.iterations < crept.iterations, "{} vs {}", projected.iterations, crept.iterations);
-    // Both solves take the same iterates up to the projection; the iterate it started from was
-    // not feasible by itself.
-    let from = &crept.history[projected.iterations];
-    assert!(from.max_violation > set.tol_violation, "{}", from.max_violation);
-    let ev = tr.evaluate(&projected.x, false);
-    assert!(ev.max_defect <= set.tol_violation && ev.max_collision <= set.tol_clearance);
+    // The iterate it started from was not feasible by itself.
+    let s = Scenario::resolve("simple").unwrap();
+    assert!(from > s.settings.solver.tol_violation, "{from}");
     assert!((projected.objective - crept.objective).abs() <= 0.05 * crept.objective);
     let p = plan(&s, 1);
     assert_eq!(p.status, PlanStatus::Success, "{:?}", p.message);
+}
+
+/// MAZE seed 3's J stalls while a violation of centimetres still creeps down (2.7 cm at the
+/// stall): the projection starts there, not only once the violation is within
+/// `acceptable_violation`, and takes the solve to the tolerances at a J at most 2 % above the
+/// creeping solve's. Without the J limit the projection from there landed at 61 times the J.
+#[test]
+fn a_solve_stalled_centimetres_from_feasible_is_projected_near_its_optimum() {
+    let (projected, crept, from) = with_and_without_projection("maze", 3);
+    assert!(projected.iterations + 4 <= crept.iterations, "{} vs {}", projected.iterations, crept.iterations);
+    let acceptable = SolverSettings::default().acceptable_violation;
+    assert!(from > acceptable, "projected from {from}, within the acceptable violation");
+    assert!(projected.objective <= 1.02 * crept.objective, "{} vs {}", projected.objective, crept.objective);
 }
 
 /// From the paper's hover guess J starts at 0 and climbs while the defects close; a climb is no
