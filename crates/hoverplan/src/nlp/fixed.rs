@@ -5,7 +5,7 @@
 //! Our SQP screens collision rows and lets their number change between iterations; here the
 //! collision rows are always present: per interval, c = d − dist_Lref of its knot chord
 //! (`paper`, exactly the paper's NLP), or the largest such c over each group of
-//! [`CHORDS_PER_ROW`] consecutive sub-step chords (`flown`: the SQP's feasible set, as maxima of
+//! `CHORDS_PER_ROW` consecutive sub-step chords (`flown`: the SQP's feasible set, as maxima of
 //! piecewise-smooth functions; the gap segment to the knot last, with `gap_rows`), with the same
 //! required distance, contact piece and L_ref as [`Transcription::evaluate`], the distance capped
 //! at the screening distance. The constraint vector is g = [h_1 … h_N, c_1 … c_M] with h = 0 and

@@ -289,8 +289,8 @@ fn elastic_qp(
 /// stationarity residual within `tol_stationarity` with the trust region inactive, or
 /// (acceptable) when the violation is within tolerance and J fell by less than `tol_objective`
 /// (relative) over the last five iterations, or when J so stalls with the violation within
-/// [`PROJECT_VIOLATION`] and Newton steps onto the constraints reach the tolerances at a J at
-/// most [`PROJECT_RISE`] higher (`project_stalled`; the solve ends at the projected point);
+/// `PROJECT_VIOLATION` and Newton steps onto the constraints reach the tolerances at a J at
+/// most `PROJECT_RISE` higher (`project_stalled`; the solve ends at the projected point);
 /// `Infeasible` when the step vanishes with a
 /// constraint violated; `MaxIterations`; `NumericalError` when a QP fails or no step decreases
 /// the merit.

@@ -17,7 +17,7 @@ use rayon::prelude::*;
 const KINK_BAND: f64 = 0.1;
 
 /// Only chords whose nearest triangle is within d + this count the triangles of their
-/// [`KINK_BAND`]; farther chords count their nearest one alone, m. A kink matters where a row
+/// `KINK_BAND`; farther chords count their nearest one alone, m. A kink matters where a row
 /// can become active, and on a finely tessellated wall a far chord's band holds dozens of
 /// triangles (the band's patch grows with the distance): on CAVE (65 536 triangles) the QPs of
 /// the first iterations had 1 600–1 800 rows, and 500–800 with this. Measured with
@@ -254,7 +254,7 @@ pub struct Transcription<'a> {
     /// contact takes as L_ref the guide segment nearest its midpoint, so −distβ pulls it back
     /// toward known free space; empty means "use `refs`".
     pub guide: Vec<Vec3>,
-    /// Flown mode: also constrain each interval's gap segment (see [`GAP`]) where it crosses the
+    /// Flown mode: also constrain each interval's gap segment (see `GAP`) where it crosses the
     /// mesh.
     pub gap_rows: bool,
     /// Per interval, the guide segments (first, last index) its guess covers, one more on each
@@ -268,7 +268,7 @@ pub struct Transcription<'a> {
     /// by the farthest point between) keeps clear of the reach has no candidate triangle on any
     /// of its chords, so one query replaces several; one that keeps clear of d +
     /// [`KINK_REACH`] constrains each chord against the triangle nearest the capsule's axis
-    /// (see [`Chords::Far`]). Rows within d + `KINK_REACH` and the violations do not depend on
+    /// (see `Chords::Far`). Rows within d + `KINK_REACH` and the violations do not depend on
     /// it (0 or 1 turns it off).
     pub chord_group: usize,
     /// Past this instant, evaluations skip the remaining collision queries and say so

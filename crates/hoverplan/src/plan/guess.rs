@@ -55,15 +55,15 @@ fn arc_length_at(t: f64, tf: f64, total: f64, ramp: f64) -> f64 {
 }
 
 /// A dynamically consistent guess: the refined path traversed in tf at constant speed between a
-/// start and an end ramp ([`RAMP_INTERVALS`]), and the N commands whose flight follows it best.
+/// start and an end ramp (`RAMP_INTERVALS`), and the N commands whose flight follows it best.
 ///
 /// About hover, eq. 1 separates into three copies of one linear system, one per axis:
 /// p' = v, v' = k a − (C_D/m) v, a' = (u − a)/τ, where a is the pitch (x), the roll (y) or the
 /// thrust's excess over m g (z), k is g or 1/m and τ is τ_att or τ_thr. Its RK4 map is exactly
 /// linear in the interval's start state and command, so each axis is a least-squares problem in
-/// its N commands: the flown position at [`FIT_SAMPLES`] points per interval against the path,
-/// plus a small effort term ([`FIT_EFFORT`]), subject to ending at rest at the goal (three
-/// equalities, met exactly through their multiplier in [`fit_axis`]'s Riccati recursion). The
+/// its N commands: the flown position at `FIT_SAMPLES` points per interval against the path,
+/// plus a small effort term (`FIT_EFFORT`), subject to ending at rest at the goal (three
+/// equalities, met exactly through their multiplier in `fit_axis`'s Riccati recursion). The
 /// knots are that model's states, so an interval's defect is only eq. 1's nonlinearity; the
 /// thrust command is divided by cos θ cos φ so that its vertical part is the fitted one.
 /// Commands are clamped to their bounds (the knots follow the clamped commands). With fewer

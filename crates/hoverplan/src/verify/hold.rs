@@ -41,7 +41,7 @@ pub fn hold_drift(p: &VehicleParams, end: &State) -> f64 {
 /// Does the vehicle keep `d_min` from the mesh while it holds hover commands from `end`, for
 /// as long as it holds them? Cheaply when the end's clearance exceeds d_min by the whole
 /// [`hold_drift`] (a bound in every direction); otherwise by flying the hold for
-/// [`HOLD_CHECK`] drag time constants in one-second pieces, each checked as its chord with the
+/// `HOLD_CHECK` drag time constants in one-second pieces, each checked as its chord with the
 /// arc's deviation from it as margin, and bounding what drift remains after that the same way.
 pub fn hold_keeps_clear(env: &Environment, p: &VehicleParams, end: &State, d_min: f64) -> bool {
     let clearance = env.point_clearance(position(end));
