@@ -204,6 +204,23 @@ const PROJECT_VIOLATION: f64 = 3e-2;
 /// one reached without projecting.
 const PROJECT_RISE: f64 = 0.02;
 
+/// Once every defect is within this (the iterate nearly flies), a trial step whose largest
+/// collision violation exceeds both d_min and [`THROUGH_WALL_GROWTH`] times the iterate's is a
+/// failed trial, and the line search backtracks ([`through_wall`]). From the paper's hover guess
+/// (defects of 1–3.5 m) the first steps close the defects by moving chords through walls that
+/// later steps take out again; with the test applied there as well, every MAZE seed's attempt
+/// from that guess failed (`bench --seeds 1..100 --threads 2 --initial-guess paper`: 100
+/// fallbacks). 0.03 instead: MAZE 7.5 iterations from the tracking guess instead of 7.3.
+const THROUGH_WALL_DEFECTS: f64 = 0.1;
+
+/// See [`THROUGH_WALL_DEFECTS`]: a step may double the largest collision violation (or take it
+/// to d_min) but not more. `bench --seeds 1..100 --threads 2`, MAZE iterations from the tracking
+/// guess with the violation's limit at max(k · current, f), with both violations in it
+/// (defects too): k = 2, f = 0.4 m: 7.3, but f = 0.2 m took SIMPLE from 11.1 to 12.2 and f =
+/// 0.05 m TWOSTOREY from 13.1 to 15.9; f = 2 m changed nothing. Collision violations alone,
+/// f = d_min, k = 2: SIMPLE, TWOSTOREY and CAVE unchanged, MAZE 7.3; f = 1.5 d_min the same.
+const THROUGH_WALL_GROWTH: f64 = 2.0;
+
 /// Defects all within this (m, or m/s, rad, N: the unscaled state units) enter the QP as hard
 /// equalities, without their ℓ1 slack pairs. The pairs guard against linearizations the trust
 /// region cannot satisfy; defects this small close within any trust region the solver keeps
@@ -459,6 +476,10 @@ fn run(
             if trial.incomplete {
                 break;
             }
+            if through_wall(&ev, &trial, tr.d_min) {
+                alpha *= 0.5;
+                continue;
+            }
             let mut phi = trial.cost + rho_m * trial.l1_violation;
             let mut xt = xt;
             if alpha == 1.0 && pred > 0.0 {
@@ -588,6 +609,20 @@ fn within_tolerances(ev: &Evaluation, set: &SolverSettings) -> bool {
     ev.max_defect <= set.tol_violation && ev.max_collision <= set.tol_clearance
 }
 
+/// Does the trial point `trial` drive a chord through a wall from the nearly flying iterate
+/// `ev` ([`THROUGH_WALL_DEFECTS`])? Its largest collision violation is beyond d_min (the chord
+/// is past the mesh's surface) and beyond [`THROUGH_WALL_GROWTH`] times the iterate's.
+///
+/// The ℓ1 merit cannot see this cost: its penalty sits just above the QP's multipliers, and a
+/// wall the QP had no row for has none. From the tracking guess MAZE's first full step lowered
+/// J a hundredfold (1.9 · 10⁻² → 1.6 · 10⁻⁴) while taking a chord 1.1–1.5 m past a wall, in
+/// seeds 1..6 alike; the solve then spent its next iterations getting the chord out, and in 27
+/// of seeds 101..400 never did (the attempt stopped as infeasible and the paper's guess took
+/// over).
+fn through_wall(ev: &Evaluation, trial: &Evaluation, d_min: f64) -> bool {
+    ev.max_defect <= THROUGH_WALL_DEFECTS && trial.max_collision > (THROUGH_WALL_GROWTH * ev.max_collision).max(d_min)
+}
+
 /// The J test of the acceptable termination: over the last [`ACCEPTABLE_WINDOW`] iterations J
 /// fell by less than `tol_objective` (relative) and rose by at most [`STALL_RISE`].
 fn objective_stalled(history: &[IterationLog], cost: f64, set: &SolverSettings) -> bool {
@@ -700,6 +735,24 @@ mod tests {
 
     fn history(objectives: &[f64]) -> Vec<IterationLog> {
         objectives.iter().map(|&objective| IterationLog { objective, ..Default::default() }).collect()
+    }
+
+    #[test]
+    fn a_step_through_a_wall_fails_only_from_a_nearly_flying_iterate() {
+        let at = |defect: f64, collision: f64| Evaluation {
+            max_defect: defect,
+            max_collision: collision,
+            ..Default::default()
+        };
+        let d_min = 0.4;
+        // Past the surface, more than doubled, from an iterate that nearly flies: refused.
+        assert!(through_wall(&at(0.02, 0.2), &at(0.01, 1.1), d_min));
+        assert!(through_wall(&at(0.0, 0.0), &at(0.0, 0.41), d_min));
+        // Within d_min (still outside the mesh), or at most doubled: a step like any other.
+        assert!(!through_wall(&at(0.0, 0.0), &at(0.0, 0.39), d_min));
+        assert!(!through_wall(&at(0.02, 0.6), &at(0.01, 1.1), d_min));
+        // From the paper's hover guess, whose defects are metres: allowed.
+        assert!(!through_wall(&at(2.5, 0.2), &at(0.5, 1.5), d_min));
     }
 
     #[test]
