@@ -188,10 +188,12 @@ const PROJECTIONS: usize = 3;
 
 /// A stalled iterate is projected ([`project`]) when every defect and collision violation is
 /// within this (m, or the state's other units). On MAZE the J test stalls while the violation
-/// still creeps down from a few cm, one iteration of small steps per halving: seed 3 stalls at
+/// still creeps down from a few cm, one iteration of small steps per halving: seed 3 stalled at
 /// 2.7 · 10⁻², and until its violation fell below `acceptable_violation` (10⁻³, the limit before)
-/// it took eight iterations more. `bench --seeds 1..100 --threads 2`, mean iterations summed over
-/// attempts SIMPLE / MAZE / TWOSTOREY / CAVE, 10⁻³ → 3 · 10⁻² (with [`PROJECT_RISE`]):
+/// it took eight iterations more (before [`through_wall`]; since then seed 13 stalls at 1.3 cm
+/// and projects in 8 iterations instead of 14). `bench --seeds 1..100 --threads 2`, before
+/// [`through_wall`], mean iterations summed over attempts SIMPLE / MAZE / TWOSTOREY / CAVE,
+/// 10⁻³ → 3 · 10⁻² (with [`PROJECT_RISE`]):
 /// 11.3 / 13.7 / 13.1 / 14.0 → 11.1 / 11.3 / 13.1 / 14.2 from the tracking guess, 11.6 / 22.0 /
 /// 12.6 / 13.0 → 11.2 / 21.3 / 12.6 / 13.3 from the paper's; 100/100 either way, J at most
 /// +1.7 % (MAZE's median +0.14 %). 10⁻¹: MAZE 11.1, J up to +3.3 %. Newton steps with the
@@ -201,7 +203,7 @@ const PROJECT_VIOLATION: f64 = 3e-2;
 /// A projection is taken only if its J is at most this fraction above x's: from violations of
 /// centimetres the least-change step onto the constraints can land far from the optimum. Without
 /// the limit, 8 of MAZE's seeds 1..100 stopped after six iterations at a J 7 % to 227 times the
-/// one reached without projecting.
+/// one reached without projecting (1 seed, 13, since [`through_wall`]).
 const PROJECT_RISE: f64 = 0.02;
 
 /// Once every defect is within this (the iterate nearly flies), a trial step whose largest
