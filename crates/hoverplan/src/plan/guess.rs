@@ -156,7 +156,7 @@ struct AxisModel {
 }
 
 /// A linear map s ↦ Φ s + Γ u of one axis's state (p, v, a) under a constant command u.
-type AxisMap = ([[f64; 3]; 3], [f64; 3]);
+type AxisMap = (M3, [f64; 3]);
 
 impl AxisModel {
     /// d(p, v, a)/dt.
@@ -194,8 +194,9 @@ impl AxisModel {
 }
 
 /// Φ s + Γ u.
-fn apply(phi: &[[f64; 3]; 3], gam: &[f64; 3], s: &[f64; 3], u: f64) -> [f64; 3] {
-    std::array::from_fn(|r| (0..3).map(|c| phi[r][c] * s[c]).sum::<f64>() + gam[r] * u)
+fn apply(phi: &M3, gam: &[f64; 3], s: &[f64; 3], u: f64) -> [f64; 3] {
+    let phi_s = mat_vec(phi, s);
+    std::array::from_fn(|r| phi_s[r] + gam[r] * u)
 }
 
 /// The N commands of one axis minimizing Σ (p(sample) − reference)² + effort Σ u² subject to
@@ -217,7 +218,6 @@ fn fit_axis(
     reference: impl Fn(usize, usize) -> f64,
     effort: f64,
 ) -> Option<Vec<f64>> {
-    type M3 = [[f64; 3]; 3];
     let last = maps.len() - 1;
     let (phi, gam) = maps[last];
     // Stage i's cost ½ zᵀ H z + hᵀ z in z = (s_i, u_i): H = 2 Σ_j w_j w_jᵀ + 2 effort e_u e_uᵀ,
@@ -249,21 +249,21 @@ fn fit_axis(
     for i in (0..n).rev() {
         let (hm, hv) = stage(i);
         // P Φ and P Γ.
-        let p_phi: M3 = std::array::from_fn(|r| std::array::from_fn(|c| (0..3).map(|k| pm[r][k] * phi[k][c]).sum()));
-        let p_gam: [f64; 3] = std::array::from_fn(|r| (0..3).map(|k| pm[r][k] * gam[k]).sum());
-        let sss: M3 = std::array::from_fn(|r| {
-            std::array::from_fn(|c| hm[r][c] + (0..3).map(|k| phi[k][r] * p_phi[k][c]).sum::<f64>())
-        });
-        let ssu: [f64; 3] = std::array::from_fn(|r| hm[r][3] + (0..3).map(|k| phi[k][r] * p_gam[k]).sum::<f64>());
-        let ruu = hm[3][3] + (0..3).map(|k| gam[k] * p_gam[k]).sum::<f64>();
+        let (p_phi, p_gam) = (mul(&pm, &phi), mat_vec(&pm, &gam));
+        // The stage's Hessian in (s, u) with the cost-to-go: H + (Φ Γ)ᵀ P (Φ Γ).
+        let (phi_p_phi, phi_p_gam) = (t_mul(&phi, &p_phi), t_mat_vec(&phi, &p_gam));
+        let sss: M3 = std::array::from_fn(|r| std::array::from_fn(|c| hm[r][c] + phi_p_phi[r][c]));
+        let ssu: [f64; 3] = std::array::from_fn(|r| hm[r][3] + phi_p_gam[r]);
+        let ruu = hm[3][3] + dot(&gam, &p_gam);
         if ruu.is_nan() || ruu <= 0.0 {
             return None;
         }
         // Linear terms: s part hs + Φᵀ(a + Bν), u part hu + Γᵀ(a + Bν).
-        let ls: [f64; 3] = std::array::from_fn(|r| hv[r] + (0..3).map(|k| phi[k][r] * av[k]).sum::<f64>());
-        let lsb: M3 = std::array::from_fn(|r| std::array::from_fn(|c| (0..3).map(|k| phi[k][r] * bm[k][c]).sum()));
-        let lu = hv[3] + (0..3).map(|k| gam[k] * av[k]).sum::<f64>();
-        let lub: [f64; 3] = std::array::from_fn(|c| (0..3).map(|k| gam[k] * bm[k][c]).sum());
+        let phi_a = t_mat_vec(&phi, &av);
+        let ls: [f64; 3] = std::array::from_fn(|r| hv[r] + phi_a[r]);
+        let lsb = t_mul(&phi, &bm);
+        let lu = hv[3] + dot(&gam, &av);
+        let lub = t_mat_vec(&bm, &gam);
         let gain: [f64; 3] = std::array::from_fn(|c| -ssu[c] / ruu);
         gains[i] = (gain, -lu / ruu, std::array::from_fn(|c| -lub[c] / ruu));
         pm = std::array::from_fn(|r| std::array::from_fn(|c| sss[r][c] - ssu[r] * ssu[c] / ruu));
@@ -274,12 +274,12 @@ fn fit_axis(
     let mut sigma = s0;
     let mut sig_nu: M3 = [[0.0; 3]; 3];
     for &(gain, k0, knu) in &gains {
-        let u0 = k0 + (0..3).map(|c| gain[c] * sigma[c]).sum::<f64>();
-        let unu: [f64; 3] = std::array::from_fn(|c| knu[c] + (0..3).map(|k| gain[k] * sig_nu[k][c]).sum::<f64>());
+        let u0 = k0 + dot(&gain, &sigma);
+        let gain_sig = t_mat_vec(&sig_nu, &gain);
+        let unu: [f64; 3] = std::array::from_fn(|c| knu[c] + gain_sig[c]);
         sigma = apply(&phi, &gam, &sigma, u0);
-        sig_nu = std::array::from_fn(|r| {
-            std::array::from_fn(|c| (0..3).map(|k| phi[r][k] * sig_nu[k][c]).sum::<f64>() + gam[r] * unu[c])
-        });
+        let phi_sig = mul(&phi, &sig_nu);
+        sig_nu = std::array::from_fn(|r| std::array::from_fn(|c| phi_sig[r][c] + gam[r] * unu[c]));
     }
     let nu = solve3(sig_nu, std::array::from_fn(|r| end[r] - sigma[r]))?;
     let mut s = s0;
@@ -292,9 +292,37 @@ fn fit_axis(
     u.iter().all(|v| v.is_finite()).then_some(u)
 }
 
+/// A 3 × 3 matrix, row-major.
+type M3 = [[f64; 3]; 3];
+
+/// A B.
+fn mul(a: &M3, b: &M3) -> M3 {
+    std::array::from_fn(|r| std::array::from_fn(|c| (0..3).map(|k| a[r][k] * b[k][c]).sum()))
+}
+
+/// Aᵀ B.
+fn t_mul(a: &M3, b: &M3) -> M3 {
+    std::array::from_fn(|r| std::array::from_fn(|c| (0..3).map(|k| a[k][r] * b[k][c]).sum()))
+}
+
+/// A v.
+fn mat_vec(a: &M3, v: &[f64; 3]) -> [f64; 3] {
+    std::array::from_fn(|r| (0..3).map(|k| a[r][k] * v[k]).sum())
+}
+
+/// Aᵀ v.
+fn t_mat_vec(a: &M3, v: &[f64; 3]) -> [f64; 3] {
+    std::array::from_fn(|r| (0..3).map(|k| a[k][r] * v[k]).sum())
+}
+
+/// a · b.
+fn dot(a: &[f64; 3], b: &[f64; 3]) -> f64 {
+    (0..3).map(|k| a[k] * b[k]).sum()
+}
+
 /// x with A x = b by Gaussian elimination with partial pivoting; `None` when A is singular (a
 /// pivot below 10⁻¹² of A's largest entry).
-fn solve3(mut a: [[f64; 3]; 3], mut b: [f64; 3]) -> Option<[f64; 3]> {
+fn solve3(mut a: M3, mut b: [f64; 3]) -> Option<[f64; 3]> {
     let scale = a.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
     for c in 0..3 {
         let p = (c..3).max_by(|&i, &j| a[i][c].abs().total_cmp(&a[j][c].abs()))?;
