@@ -56,12 +56,13 @@ pub fn hold_keeps_clear(env: &Environment, p: &VehicleParams, end: &State, d_min
     let mut y = *end;
     for _ in 0..seconds {
         let states = rk4_states(p, &y, &u, 1.0, HOLD_SUBSTEPS);
-        let (a, b) = (position(&y), position(states.last().expect("non-empty")));
+        let next = *states.last().expect("non-empty");
+        let (a, b) = (position(&y), position(&next));
         let deviation = states.iter().map(|s| distance_to_segment(position(s), a, b)).fold(0.0, f64::max);
         if env.segment_clearance(a, b).distance + HOLD_SLACK < d_min + 2.0 * deviation {
             return false;
         }
-        y = *states.last().expect("non-empty");
+        y = next;
     }
     env.point_clearance(position(&y)) >= d_min + hold_drift(p, &y)
 }
