@@ -65,6 +65,16 @@ fn csc(m: usize, n: usize, t: &[(usize, usize, f64)]) -> CscMatrix<f64> {
     CscMatrix::new_from_triplets(m, n, i, j, v)
 }
 
+/// Clarabel refines each KKT solve iteratively (by default up to ten times, to 10⁻¹³), and on the
+/// SQP's QPs that was half of its solve time: timed on a 264-variable, 450-row QP, 4.4 ms with
+/// it, 2.2 ms without, in the same 16 interior-point iterations. Its static and dynamic
+/// regularization keep the factorization well-posed without it. `hoverplan bench --seeds 1..100
+/// --threads 2`, with → without: 100/100 on all four either way (from the paper's guess too);
+/// mean SQP iterations SIMPLE 11.1 → 11.0, MAZE 7.3, TWOSTOREY 13.1, CAVE 14.2 (unchanged);
+/// median totals SIMPLE 0.039 → 0.029 s, MAZE 0.063 → 0.056 s, TWOSTOREY 0.091 → 0.076 s, CAVE
+/// 0.100 → 0.074 s.
+const ITERATIVE_REFINEMENT: bool = false;
+
 impl QpSolver for ClarabelQp {
     fn solve(&mut self, qp: &Qp) -> Result<QpSolution, QpError> {
         let (me, mi) = (qp.b_eq.len(), qp.b_in.len());
@@ -78,6 +88,7 @@ impl QpSolver for ClarabelQp {
             verbose: false,
             max_iter: 200,
             time_limit: qp.time_limit.unwrap_or(f64::INFINITY),
+            iterative_refinement_enable: ITERATIVE_REFINEMENT,
             ..DefaultSettings::default()
         };
         let mut solver =

@@ -390,10 +390,10 @@ fn a_collapsed_trust_region_far_from_feasible_ends_the_attempt() {
 #[test]
 fn seed_one_plans_match_their_committed_digests() {
     let expected: [(&str, u64); 4] = [
-        ("simple", 0x86b5f893839f92cf),
+        ("simple", 0x799a089d316eb305),
         ("maze", 0xf408192f5cc4fc89),
         ("twostorey", 0xbbec73f42f45739d),
-        ("cave", 0xb1a3a4c3e276339b),
+        ("cave", 0x62fcd10f3f966f23),
     ];
     let mut got = Vec::new();
     for (name, want) in expected {
