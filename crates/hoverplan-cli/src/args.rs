@@ -244,6 +244,9 @@ pub enum GuessArg {
     /// The path at constant speed and the commands of the hover-linearized model that follow it
     /// best, ending at rest at the goal: knots and commands nearly satisfy the dynamics.
     Tracking,
+    /// The tracking guess moved by a few convex QPs to the hover-linearized model's least effort
+    /// clear of the mesh: the NLP starts near its optimum.
+    Effort,
 }
 
 /// Collision constraint placement.

@@ -41,6 +41,7 @@ pub fn apply_overrides(s: &mut Scenario, flags: &SolverFlags) -> anyhow::Result<
         s.settings.solver.initial_guess = match g {
             GuessArg::Paper => InitialGuess::Paper,
             GuessArg::Tracking => InitialGuess::Tracking,
+            GuessArg::Effort => InitialGuess::Effort,
         };
     }
     Ok(())

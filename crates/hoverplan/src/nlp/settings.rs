@@ -46,6 +46,10 @@ pub enum InitialGuess {
     /// that follow it best in least squares, ending at rest at the goal: knots and commands
     /// nearly satisfy the dynamics (`plan::tracking_guess`).
     Tracking,
+    /// The tracking guess's commands moved by a few convex QPs to the linearized model's least
+    /// effort that keeps the sampled flight clear of the mesh (`plan::tracking_guess_in`): the
+    /// NLP starts near its optimum. Far fewer SQP iterations; in SIMPLE more often over the box.
+    Effort,
 }
 
 /// Which solver runs the NLP.

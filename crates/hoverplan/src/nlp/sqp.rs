@@ -310,6 +310,11 @@ fn elastic_qp(
 /// (relative) over the last five iterations, or when J so stalls with the violation within
 /// `PROJECT_VIOLATION` and Newton steps onto the constraints reach the tolerances at a J at
 /// most `PROJECT_RISE` higher (`project_stalled`; the solve ends at the projected point);
+/// also `Converged` when the QP's model has converged: its step lies inside the trust region
+/// and would change the merit (at a feasible point) by less than `tol_objective` of J, or J (at
+/// a point within `PROJECT_VIOLATION`, then projected as above) by less. The J test alone
+/// needs five iterations of history: a solve started at its own solution took exactly five on
+/// SIMPLE, MAZE and TWOSTOREY, and one started near it as many as from anywhere else;
 /// `Infeasible` when the step vanishes with a
 /// constraint violated; `MaxIterations`; `NumericalError` when a QP fails or no step decreases
 /// the merit.
@@ -384,8 +389,7 @@ fn run(
         // J has stalled while the constraints are nearly met: Newton steps onto them end the
         // solve there instead of creeping on (`project_stalled`).
         if set.project_stalled && !feasible_now && !late() && stalled(&pr.history, &ev, set) {
-            let projected = project(tr, &mut pr, &ev, &x, (&lo, &hi), &scales, set);
-            if let Some((xs, es)) = projected.filter(|(_, es)| es.cost <= ev.cost + PROJECT_RISE * ev.cost.abs()) {
+            if let Some((xs, es)) = project_near(tr, &mut pr, &ev, &x, (&lo, &hi), &scales, set) {
                 return pr.finish(SolverStatus::Converged, xs, it, &es);
             }
         }
@@ -465,7 +469,34 @@ fn run(
         let phi0 = ev.cost + rho_m * ev.l1_violation;
         let gd: f64 = ev.cost_grad.iter().zip(d).map(|(g, v)| g * v).sum();
         let lin_after: f64 = sol.x[n..].iter().map(|v| v.max(0.0)).sum();
-        let pred = (-(gd + 0.5 * quad_form(&hess, d)) + rho_m * (ev.l1_violation - lin_after)).max(0.0);
+        // The QP model's change of J along the full step (negative: a decrease).
+        let model_change = -(gd + 0.5 * quad_form(&hess, d));
+        let pred = (model_change + rho_m * (ev.l1_violation - lin_after)).max(0.0);
+        // The QP's model says J is done: its step, inside the trust region, would change the
+        // merit (at a feasible point) or J (at a nearly feasible one) by less than
+        // `tol_objective` of J. Feasible: converged. Nearly feasible: Newton steps onto the
+        // constraints end the solve there if they cost J no more than that either; a step that
+        // mostly restores feasibility can leave J unchanged by chance, and from the paper's
+        // guess TWOSTOREY's projections at `PROJECT_RISE` (2 %) ended 12 of seeds 1..100 3 % to
+        // 5.9 % above the J they reach. Without this test a solve goes on until J has stalled
+        // over five iterations, however near the optimum it started (see `solve`).
+        let inside = scaled_step < 0.9 * radius;
+        if inside && feasible && pred <= set.tol_objective * ev.cost.abs() {
+            return pr.finish(SolverStatus::Converged, x, it, &ev);
+        }
+        if inside
+            && !feasible
+            && set.project_stalled
+            && !late()
+            && near_feasible(&ev)
+            && model_change.abs() <= set.tol_objective * ev.cost.abs()
+        {
+            let rise = set.tol_objective * ev.cost.abs();
+            let projected = project(tr, &mut pr, &ev, &x, (&lo, &hi), &scales, set);
+            if let Some((xs, es)) = projected.filter(|(_, es)| es.cost <= ev.cost + rise) {
+                return pr.finish(SolverStatus::Converged, xs, it, &es);
+            }
+        }
         // Full step first; its ratio of actual to predicted merit decrease steers the trust
         // region. Only when the full step fails the Armijo test is it backtracked.
         let mut alpha = 1.0;
@@ -636,10 +667,28 @@ fn objective_stalled(history: &[IterationLog], cost: f64, set: &SolverSettings) 
 }
 
 /// [`objective_stalled`] at a point whose violations are small enough for [`project`] to
-/// remove ([`PROJECT_VIOLATION`]).
+/// remove ([`near_feasible`]).
 fn stalled(history: &[IterationLog], ev: &Evaluation, set: &SolverSettings) -> bool {
-    let small = ev.max_defect <= PROJECT_VIOLATION && ev.max_collision <= PROJECT_VIOLATION;
-    !ev.incomplete && small && objective_stalled(history, ev.cost, set)
+    near_feasible(ev) && objective_stalled(history, ev.cost, set)
+}
+
+/// A complete evaluation with every defect and collision violation within
+/// [`PROJECT_VIOLATION`]: near enough for [`project`].
+fn near_feasible(ev: &Evaluation) -> bool {
+    !ev.incomplete && ev.max_defect <= PROJECT_VIOLATION && ev.max_collision <= PROJECT_VIOLATION
+}
+
+/// [`project`], kept only if its J is at most [`PROJECT_RISE`] above x's.
+fn project_near(
+    tr: &Transcription,
+    pr: &mut Progress,
+    ev: &Evaluation,
+    x: &[f64],
+    bounds: (&[f64], &[f64]),
+    scales: &[f64],
+    set: &SolverSettings,
+) -> Option<(Vec<f64>, Evaluation)> {
+    project(tr, pr, ev, x, bounds, scales, set).filter(|(_, es)| es.cost <= ev.cost + PROJECT_RISE * ev.cost.abs())
 }
 
 /// A complete evaluation with every defect and collision violation within

@@ -176,6 +176,17 @@ pub(super) const GAP: usize = usize::MAX;
 /// The cost weights W = diag(1, 1, 10).
 pub const W: [f64; 3] = [1.0, 1.0, 10.0];
 
+/// [`Transcription::required_distance`] for a transcription in `mode` with sub-steps of `dt` s.
+pub fn required_distance(mode: CollisionMode, p: &VehicleParams, d_min: f64, dt: f64) -> f64 {
+    match mode {
+        CollisionMode::Paper => d_min,
+        CollisionMode::Flown => {
+            let a_max = 2.0 * (p.thrust_max + p.hover_thrust()) / p.mass;
+            d_min + a_max * dt * dt / 8.0 + 1e-3
+        }
+    }
+}
+
 /// One linearized collision constraint `value + grad · dx ≤ 0`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CollisionRow {
@@ -370,15 +381,7 @@ impl Transcription<'_> {
     /// (thrust, gravity, and drag at most their sum at any reachable speed), plus 1 mm for the
     /// RK4 error.
     pub fn required_distance(&self) -> f64 {
-        match self.mode {
-            CollisionMode::Paper => self.d_min,
-            CollisionMode::Flown => {
-                let p = self.params;
-                let dt = self.h / self.substeps as f64;
-                let a_max = 2.0 * (p.thrust_max + p.hover_thrust()) / p.mass;
-                self.d_min + a_max * dt * dt / 8.0 + 1e-3
-            }
-        }
+        required_distance(self.mode, self.params, self.d_min, self.h / self.substeps as f64)
     }
 
     /// The guide segment nearest `p` among those interval i's guess covers (all of them

@@ -1,7 +1,7 @@
 //! Initial guesses for the NLP: the paper's hover knots spread along the refined path by arc
 //! length, and a dynamically consistent one fitted to the same path in time.
 
-use crate::env::Vec3;
+use crate::env::{Environment, Vec3};
 use crate::model::{hover_control, hover_state, Control, State, VehicleParams};
 use crate::nlp::transcription::W;
 use crate::roadmap::{path_length, point_at_arc_length};
@@ -20,6 +20,12 @@ pub fn arc_length_guess(p: &VehicleParams, path: &[Vec3], n: usize) -> (Vec<Cont
 /// end conditions were heavily weighted rows, not yet exact): 2 samples 14.4 / 11.4, 4 samples
 /// 13.7 / 11.3, 8 samples 14.6 / 11.4.
 const FIT_SAMPLES: usize = 4;
+
+/// Points per interval at which the effort descent (`descent`) keeps the flight clear: with 4
+/// (the fit's) the chords between them cut corners by up to 5 cm (TWOSTOREY seed 1's guess
+/// started 5.1 cm inside d, and took 10 iterations), with 8 by 1.2 cm (7 iterations), with 16
+/// by 0.4 mm (8 iterations) in twice the QP rows.
+const DESCENT_SAMPLES: usize = 8;
 
 /// Weight of the commands' effort (times J's weights W) against the squared path error in m² at
 /// each fitted point. Measured as [`FIT_SAMPLES`]: 10⁻³ gave 13.8 / 11.4 iterations, 10⁻² 13.7 /
@@ -82,6 +88,20 @@ pub fn tracking_guess(
     substeps: usize,
     y0: &State,
 ) -> (Vec<Control>, Vec<State>) {
+    tracking_guess_in(p, path, n, tf, substeps, y0, None)
+}
+
+/// [`tracking_guess`], its commands then moved by the effort descent (`descent`) within
+/// `clear`'s mesh at its distance, when given.
+pub fn tracking_guess_in(
+    p: &VehicleParams,
+    path: &[Vec3],
+    n: usize,
+    tf: f64,
+    substeps: usize,
+    y0: &State,
+    clear: Option<(&Environment, f64)>,
+) -> (Vec<Control>, Vec<State>) {
     if n < 3 {
         // Each axis's end state (position, velocity, attitude or thrust) takes three commands.
         return arc_length_guess(p, path, n);
@@ -96,8 +116,7 @@ pub fn tracking_guess(
     // The sub-steps at which the fit samples each interval, the last being its end, and the
     // path's point at each (the same for all three axes).
     let substeps = substeps.max(1);
-    let samples = FIT_SAMPLES.min(substeps);
-    let at: Vec<usize> = (1..=samples).map(|j| (j * substeps).div_ceil(samples)).collect();
+    let at = sample_substeps(substeps, FIT_SAMPLES);
     let targets: Vec<Vec<[f64; 3]>> = (0..n)
         .map(|i| {
             at.iter()
@@ -108,21 +127,37 @@ pub fn tracking_guess(
                 .collect()
         })
         .collect();
-    for axis in 0..3 {
-        let lin = if axis < 2 {
-            AxisModel { k: p.gravity, tau: p.tau_att, damping: p.drag / p.mass }
-        } else {
-            AxisModel { k: 1.0 / p.mass, tau: p.tau_thr, damping: p.drag / p.mass }
-        };
-        let maps = lin.maps(h / substeps as f64, &at);
+    let maps = axis_maps(p, h / substeps as f64, &at);
+    let s0s: [[f64; 3]; 3] = std::array::from_fn(|axis| {
         let a0 = if axis < 2 { y0[6 + axis] } else { y0[9] - th };
-        let s0 = [y0[axis], y0[3 + axis], a0];
+        [y0[axis], y0[3 + axis], a0]
+    });
+    let mut fits: [Vec<f64>; 3] = Default::default();
+    for axis in 0..3 {
         let reference = |i: usize, j: usize| targets[i][j][axis];
-        let Some(u) = fit_axis(&maps, s0, [goal[axis], 0.0, 0.0], n, reference, FIT_EFFORT * W[axis]) else {
+        let Some(u) = fit_axis(&maps[axis], s0s[axis], [goal[axis], 0.0, 0.0], n, reference, FIT_EFFORT * W[axis])
+        else {
             return arc_length_guess(p, path, n);
         };
+        fits[axis] = u;
+    }
+    if let Some((env, d_req)) = clear {
+        let dat = sample_substeps(substeps, DESCENT_SAMPLES);
+        let dmaps = axis_maps(p, h / substeps as f64, &dat);
+        let axes: [super::descent::Axis; 3] = std::array::from_fn(|axis| super::descent::Axis {
+            maps: &dmaps[axis],
+            s0: s0s[axis],
+            end: [goal[axis], 0.0, 0.0],
+            bounds: if axis < 2 { (lo[axis], hi[axis]) } else { (lo[2] - th, hi[2] - th) },
+            weight: W[axis],
+        });
+        fits = super::descent::descend(env, d_req, &axes, &fits);
+    }
+    for axis in 0..3 {
+        let u = &fits[axis];
+        let s0 = s0s[axis];
         // Clamp, then fly the linear model with the clamped commands to place the knots.
-        let (phi, gam) = maps.last().expect("at least one sample");
+        let (phi, gam) = maps[axis].last().expect("at least one sample");
         let offset = if axis < 2 { 0.0 } else { th };
         let mut s = s0;
         for i in 0..n {
@@ -148,6 +183,27 @@ pub fn tracking_guess(
     (controls, knots)
 }
 
+/// The sub-steps at which `samples` points per interval are taken, the last being its end.
+fn sample_substeps(substeps: usize, samples: usize) -> Vec<usize> {
+    let samples = samples.min(substeps);
+    (1..=samples).map(|j| (j * substeps).div_ceil(samples)).collect()
+}
+
+/// Per axis (x, y, z) the linear model's maps from an interval's start to each of the sub-steps
+/// `at`, by RK4 steps of `dt`.
+fn axis_maps(p: &VehicleParams, dt: f64, at: &[usize]) -> Vec<Vec<AxisMap>> {
+    (0..3)
+        .map(|axis| {
+            let lin = if axis < 2 {
+                AxisModel { k: p.gravity, tau: p.tau_att, damping: p.drag / p.mass }
+            } else {
+                AxisModel { k: 1.0 / p.mass, tau: p.tau_thr, damping: p.drag / p.mass }
+            };
+            lin.maps(dt, at)
+        })
+        .collect()
+}
+
 /// One axis of eq. 1 linearized about hover: p' = v, v' = k a − damping v, a' = (u − a)/τ.
 struct AxisModel {
     k: f64,
@@ -156,7 +212,7 @@ struct AxisModel {
 }
 
 /// A linear map s ↦ Φ s + Γ u of one axis's state (p, v, a) under a constant command u.
-type AxisMap = (M3, [f64; 3]);
+pub(super) type AxisMap = (M3, [f64; 3]);
 
 impl AxisModel {
     /// d(p, v, a)/dt.
@@ -293,7 +349,7 @@ fn fit_axis(
 }
 
 /// A 3 × 3 matrix, row-major.
-type M3 = [[f64; 3]; 3];
+pub(super) type M3 = [[f64; 3]; 3];
 
 /// A B.
 fn mul(a: &M3, b: &M3) -> M3 {

@@ -2,6 +2,7 @@
 //! plan.
 
 mod batch;
+mod descent;
 mod export;
 mod fly;
 mod guess;
@@ -10,12 +11,13 @@ mod min_time;
 pub use batch::{Batch, Query};
 pub use export::{plan_json, plan_json_in, write_csv};
 pub use fly::{fly, Flight, FlyOptions, Replan, MIN_REPLAN_BUDGET};
-pub use guess::{arc_length_guess, tracking_guess};
+pub use guess::{arc_length_guess, tracking_guess, tracking_guess_in};
 pub use min_time::{min_time, min_time_weighted, Probe};
 
 use crate::env::Environment;
 use crate::env::Vec3;
 use crate::model::{hover_state, position, Control, State};
+use crate::nlp::transcription::required_distance;
 use crate::nlp::{self, InitialGuess, SolverStatus, Transcription};
 use crate::roadmap::{find_path_until, EdgeStatus, Roadmap, RoadmapError};
 use crate::scenario::{Scenario, ScenarioSettings};
@@ -193,6 +195,10 @@ pub fn transcription_in<'a>(
     let (controls, states) = match guess {
         InitialGuess::Paper => arc_length_guess(p, refined, n),
         InitialGuess::Tracking => tracking_guess(p, refined, n, set.final_time, substeps, &y0),
+        InitialGuess::Effort => {
+            let d_req = required_distance(set.solver.collision, p, set.d_min, h / substeps as f64);
+            tracking_guess_in(p, refined, n, set.final_time, substeps, &y0, Some((env, d_req)))
+        }
     };
     transcription_of(set, env, h, y0, yf, &controls, states, refined)
 }
@@ -331,7 +337,7 @@ pub(crate) fn solve_path(
     if set.solver.fallback_guess {
         guesses.push(match set.solver.initial_guess {
             InitialGuess::Paper => InitialGuess::Tracking,
-            InitialGuess::Tracking => InitialGuess::Paper,
+            InitialGuess::Tracking | InitialGuess::Effort => InitialGuess::Paper,
         });
     }
     // Then, in flown mode, the same guesses with rows on the gap segments.
