@@ -48,7 +48,9 @@ pub enum InitialGuess {
     Tracking,
     /// The tracking guess's commands moved by a few convex QPs to the linearized model's least
     /// effort that keeps the sampled flight clear of the mesh (`plan::tracking_guess_in`): the
-    /// NLP starts near its optimum. Far fewer SQP iterations; in SIMPLE more often over the box.
+    /// NLP starts near its optimum. Over seeds 1..100 it takes 58–63 % off the paper guess's SQP
+    /// iterations on TWOSTOREY and MAZE, but its plans' J is poorer on SIMPLE (more of them fly
+    /// over the box) and on CAVE (3.7 % at the median) than the tracking guess's: see the README.
     Effort,
 }
 

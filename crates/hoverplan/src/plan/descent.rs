@@ -16,6 +16,11 @@
 //! A trust box keeps the positions where the gathered triangles are all that can come within d.
 //! The QP minimizes J's effort over the commands and states of all three axes, with the
 //! dynamics, the end at rest at the goal and the command bounds as constraints.
+//!
+//! `hoverplan bench --seeds 1..100 --threads 2 --initial-guess effort`: 100/100 on all four,
+//! mean SQP iterations SIMPLE / MAZE / TWOSTOREY / CAVE 10.0 / 7.5 / 4.0 / 6.8 against the
+//! tracking guess's 10.3 / 7.3 / 10.4 / 13.8 and the paper's 10.5 / 20.0 / 9.5 / 13.5. The
+//! rounds cost 7–15 ms a plan.
 
 use super::guess::{AxisMap, M3};
 use crate::env::{Environment, Gather, Vec3};
