@@ -389,7 +389,7 @@ fn run(
         // J has stalled while the constraints are nearly met: Newton steps onto them end the
         // solve there instead of creeping on (`project_stalled`).
         if set.project_stalled && !feasible_now && !late() && stalled(&pr.history, &ev, set) {
-            if let Some((xs, es)) = project_near(tr, &mut pr, &ev, &x, (&lo, &hi), &scales, set) {
+            if let Some((xs, es)) = project(tr, &mut pr, &ev, &x, (&lo, &hi), &scales, set, PROJECT_RISE) {
                 return pr.finish(SolverStatus::Converged, xs, it, &es);
             }
         }
@@ -491,9 +491,7 @@ fn run(
             && near_feasible(&ev)
             && model_change.abs() <= set.tol_objective * ev.cost.abs()
         {
-            let rise = set.tol_objective * ev.cost.abs();
-            let projected = project(tr, &mut pr, &ev, &x, (&lo, &hi), &scales, set);
-            if let Some((xs, es)) = projected.filter(|(_, es)| es.cost <= ev.cost + rise) {
+            if let Some((xs, es)) = project(tr, &mut pr, &ev, &x, (&lo, &hi), &scales, set, set.tol_objective) {
                 return pr.finish(SolverStatus::Converged, xs, it, &es);
             }
         }
@@ -678,19 +676,6 @@ fn near_feasible(ev: &Evaluation) -> bool {
     !ev.incomplete && ev.max_defect <= PROJECT_VIOLATION && ev.max_collision <= PROJECT_VIOLATION
 }
 
-/// [`project`], kept only if its J is at most [`PROJECT_RISE`] above x's.
-fn project_near(
-    tr: &Transcription,
-    pr: &mut Progress,
-    ev: &Evaluation,
-    x: &[f64],
-    bounds: (&[f64], &[f64]),
-    scales: &[f64],
-    set: &SolverSettings,
-) -> Option<(Vec<f64>, Evaluation)> {
-    project(tr, pr, ev, x, bounds, scales, set).filter(|(_, es)| es.cost <= ev.cost + PROJECT_RISE * ev.cost.abs())
-}
-
 /// A complete evaluation with every defect and collision violation within
 /// `acceptable_violation`.
 fn nearly_feasible(ev: &Evaluation, set: &SolverSettings) -> bool {
@@ -700,7 +685,9 @@ fn nearly_feasible(ev: &Evaluation, set: &SolverSettings) -> bool {
 /// Newton steps from x onto the constraints: the least-change correction of the defects and
 /// the violated collision rows ([`soc::correction`], with the Jacobian at x), repeated from
 /// each corrected point with its own violations, at most [`PROJECTIONS`] times. The first
-/// point within `tol_violation` and `tol_clearance`, with its evaluation, or `None`.
+/// point within `tol_violation` and `tol_clearance`, with its evaluation, if its J is at most
+/// `rise` (a fraction of x's J) above x's; else `None`.
+#[allow(clippy::too_many_arguments)]
 fn project(
     tr: &Transcription,
     pr: &mut Progress,
@@ -709,13 +696,14 @@ fn project(
     bounds: (&[f64], &[f64]),
     scales: &[f64],
     set: &SolverSettings,
+    rise: f64,
 ) -> Option<(Vec<f64>, Evaluation)> {
     let mut xs = x.to_vec();
     let mut at = ev.clone();
     for _ in 0..PROJECTIONS {
         (xs, at) = correction_step(tr, pr, ev, &at, &xs, bounds, scales)?;
         if within_tolerances(&at, set) {
-            return Some((xs, at));
+            return (at.cost <= ev.cost + rise * ev.cost.abs()).then_some((xs, at));
         }
     }
     None
