@@ -245,7 +245,8 @@ pub enum GuessArg {
     /// best, ending at rest at the goal: knots and commands nearly satisfy the dynamics.
     Tracking,
     /// The tracking guess moved by a few convex QPs to the hover-linearized model's least effort
-    /// clear of the mesh: the NLP starts near its optimum.
+    /// clear of the mesh, along the cheaper of the shortest and a climb-averse roadmap path: the
+    /// NLP starts near its optimum
     Effort,
 }
 

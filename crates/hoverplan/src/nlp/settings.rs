@@ -48,9 +48,10 @@ pub enum InitialGuess {
     Tracking,
     /// The tracking guess's commands moved by a few convex QPs to the linearized model's least
     /// effort that keeps the sampled flight clear of the mesh (`plan::tracking_guess_in`): the
-    /// NLP starts near its optimum. Over seeds 1..100 it takes 58–63 % off the paper guess's SQP
-    /// iterations on TWOSTOREY and MAZE, but its plans' J is poorer on SIMPLE (more of them fly
-    /// over the box) and on CAVE (3.7 % at the median) than the tracking guess's: see the README.
+    /// NLP starts near its optimum; along the cheaper (by that guess) of the roadmap's shortest
+    /// path and a climb-averse one. Over seeds 1..100 it takes 65–68 % off the paper guess's SQP
+    /// iterations on MAZE and TWOSTOREY, but CAVE's plans' J is 3.2 % poorer at the median than
+    /// the tracking guess's: see the README.
     Effort,
 }
 

@@ -80,6 +80,6 @@ impl<'a> Batch<'a> {
         // The shared roadmap first; a private copy is densified only if it has no path.
         let path = query_shared(&set, env, shared, Vec3::from(q.start), Vec3::from(q.goal), deadline);
         plan.roadmap = RoadmapSketch::default();
-        solve_path(&set, env, plan, t0, deadline, path)
+        solve_path(&set, env, plan, t0, deadline, path, None)
     }
 }

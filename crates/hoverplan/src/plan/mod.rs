@@ -186,20 +186,39 @@ pub fn transcription_in<'a>(
     refined: &[Vec3],
     guess: InitialGuess,
 ) -> (Transcription<'a>, Vec<f64>) {
+    transcription_from(set, env, refined, initial_guess(set, env, refined, guess))
+}
+
+/// An NLP's first iterate: N controls and N + 1 knots.
+type Guess = (Vec<Control>, Vec<State>);
+
+/// The scenario's first iterate along `refined` by `guess`.
+fn initial_guess(set: &ScenarioSettings, env: &Environment, refined: &[Vec3], guess: InitialGuess) -> Guess {
     let p = &set.vehicle;
     let n = set.horizon_steps;
     let h = set.final_time / n as f64;
     let y0 = hover_state(p, set.start, 0.0);
-    let yf = hover_state(p, set.goal, 0.0);
     let substeps = set.integrator.substeps(h);
-    let (controls, states) = match guess {
+    match guess {
         InitialGuess::Paper => arc_length_guess(p, refined, n),
         InitialGuess::Tracking => tracking_guess(p, refined, n, set.final_time, substeps, &y0),
         InitialGuess::Effort => {
             let d_req = required_distance(set.solver.collision, p, set.d_min, h / substeps as f64);
             tracking_guess_in(p, refined, n, set.final_time, substeps, &y0, Some((env, d_req)))
         }
-    };
+    }
+}
+
+/// [`transcription_in`] from a guess already made.
+fn transcription_from<'a>(
+    set: &'a ScenarioSettings,
+    env: &'a Environment,
+    refined: &[Vec3],
+    (controls, states): Guess,
+) -> (Transcription<'a>, Vec<f64>) {
+    let p = &set.vehicle;
+    let h = set.final_time / set.horizon_steps as f64;
+    let (y0, yf) = (hover_state(p, set.start, 0.0), hover_state(p, set.goal, 0.0));
     transcription_of(set, env, h, y0, yf, &controls, states, refined)
 }
 
@@ -295,8 +314,65 @@ pub fn plan(scenario: &Scenario, seed: u64) -> Plan {
     let mut plan = empty_plan(set, seed);
     let (map, path) = tracing::info_span!("roadmap").in_scope(|| find_path_until(scenario, seed, solve_deadline));
     plan.roadmap = RoadmapSketch::of(&map);
+    let (path, made) = match path {
+        Ok(main) if set.solver.initial_guess == InitialGuess::Effort => {
+            let (chosen, made) = cheaper_homotopy(set, &scenario.env, &map, main);
+            (Ok(chosen), made)
+        }
+        other => (other, None),
+    };
     drop(map);
-    solve_path(set, &scenario.env, plan, t0, solve_deadline, path)
+    solve_path(set, &scenario.env, plan, t0, solve_deadline, path, made)
+}
+
+/// How much more a height change weighs than a level one in the second search of the effort
+/// guess's path ([`cheaper_homotopy`]). J's thrust weight (10) makes climbing far dearer than
+/// flying level, and 34 of SIMPLE's seeds 1..100 have a shortest path over the low box. `bench
+/// --seeds 1..100 --threads 2 --initial-guess effort`, SIMPLE's plans over the box: 54 with the
+/// shortest path alone, 27 / 13 / 11 with this at 3 / 10 / 30 (CAVE's J the same at each).
+const CLIMB: f64 = 10.0;
+
+/// Of `main` and the path a climb-averse search ([`CLIMB`]) finds on `map`, the one whose
+/// effort guess costs less, with that guess (none when the search found the same path or none).
+/// The effort guess's J is within a few per cent of the NLP's optimum along its path (SIMPLE
+/// seed 0: 7.36 · 10⁻⁵ against 7.1 · 10⁻⁵; over the box 1.7 · 10⁻³), so it ranks the two
+/// homotopies before any SQP iteration; the roadmap is only queried again, not rebuilt.
+fn cheaper_homotopy(
+    set: &ScenarioSettings,
+    env: &Environment,
+    map: &Roadmap,
+    main: crate::roadmap::PathResult,
+) -> (crate::roadmap::PathResult, Option<Guess>) {
+    let (start, goal) = (Vec3::from(set.start), Vec3::from(set.goal));
+    let Some(mut alt) = crate::roadmap::query_climbing(set, env, map, start, goal, CLIMB) else {
+        return (main, None);
+    };
+    if alt.refined == main.refined {
+        return (main, None);
+    }
+    // The two descents are independent: on two threads the second costs no wall-clock time.
+    let (guess_main, guess_alt) = rayon::join(
+        || initial_guess(set, env, &main.refined, InitialGuess::Effort),
+        || initial_guess(set, env, &alt.refined, InitialGuess::Effort),
+    );
+    let (jm, ja) = (effort_of(set, &guess_main.0), effort_of(set, &guess_alt.0));
+    tracing::debug!(main = jm, climb_averse = ja, "effort guesses of the two paths");
+    if ja < jm {
+        alt.build_s = main.build_s;
+        alt.query_s += main.query_s;
+        alt.refine_s += main.refine_s;
+        (alt, Some(guess_alt))
+    } else {
+        (main, Some(guess_main))
+    }
+}
+
+/// J of `controls`.
+fn effort_of(set: &ScenarioSettings, controls: &[Control]) -> f64 {
+    let uh = crate::model::hover_control(&set.vehicle);
+    let w = crate::nlp::transcription::W;
+    let sum: f64 = controls.iter().map(|u| (0..3).map(|k| w[k] * (u[k] - uh[k]).powi(2)).sum::<f64>()).sum();
+    sum / controls.len().max(1) as f64
 }
 
 /// The rest of the pipeline after the roadmap: initial guesses, NLP, verification. `plan` holds
@@ -308,6 +384,7 @@ pub(crate) fn solve_path(
     t0: Instant,
     solve_deadline: Option<Instant>,
     path: Result<crate::roadmap::PathResult, RoadmapError>,
+    made: Option<Guess>,
 ) -> Plan {
     let p = &set.vehicle;
     let n = set.horizon_steps;
@@ -352,6 +429,8 @@ pub(crate) fn solve_path(
         attempts.push((set.solver.initial_guess, false, fallback));
     }
     let mut report = None;
+    let made: Option<(InitialGuess, Guess)> = made.map(|m| (set.solver.initial_guess, m));
+    let mut made_guesses: Vec<(InitialGuess, Guess)> = Vec::new();
     let limit = set.time_limit.unwrap_or(f64::INFINITY);
     // What stands if the time runs out before the first solve.
     plan.status = PlanStatus::Timeout;
@@ -361,7 +440,16 @@ pub(crate) fn solve_path(
             break;
         }
         let t = Instant::now();
-        let (mut tr, x0) = transcription_in(set, env, &path.refined, guess);
+        // Each guess is made once: the effort guess's descent is the costly one.
+        let made_now = match made.iter().chain(made_guesses.iter()).find(|m| m.0 == guess) {
+            Some(m) => m.1.clone(),
+            None => {
+                let g = initial_guess(set, env, &path.refined, guess);
+                made_guesses.push((guess, g.clone()));
+                g
+            }
+        };
+        let (mut tr, x0) = transcription_from(set, env, &path.refined, made_now);
         tr.gap_rows = gap_rows;
         let solver = nlp::SolverSettings { penalty, ..set.solver.clone() };
         let rep = nlp::solve_configured(&tr, &x0, &solver, solve_deadline);

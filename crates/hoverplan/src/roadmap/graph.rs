@@ -302,6 +302,18 @@ impl Roadmap {
     /// those). Lazy mode checks only the edges of candidate paths, deleting blocked ones and
     /// searching again; the returned path is then exactly as eager checking would accept it.
     pub fn query(&self, env: &Environment, start: Vec3, goal: Vec3) -> Result<PrePath, Disconnected> {
+        self.query_climbing(env, start, goal, 1.0)
+    }
+
+    /// [`query`](Self::query) with each edge's height change weighed `climb` (≥ 1) times in its
+    /// length for the search: √(dx² + dy² + (climb · dz)²). The pre-path's length is its own.
+    pub fn query_climbing(
+        &self,
+        env: &Environment,
+        start: Vec3,
+        goal: Vec3,
+        climb: f64,
+    ) -> Result<PrePath, Disconnected> {
         let n = self.nodes.len();
         let (s, g) = (n, n + 1);
         let point = |i: usize| match i {
@@ -341,16 +353,23 @@ impl Roadmap {
                 e.check(env, point(e.a.0 as usize), point(e.b.0 as usize), self.d_min);
             });
         }
+        let weigh = |a: usize, b: usize, length: f64| {
+            if climb == 1.0 {
+                return length;
+            }
+            let d = point(b) - point(a);
+            (d.x * d.x + d.y * d.y + climb * climb * d.z * d.z).sqrt()
+        };
         let neighbours = |node: usize, push: &mut dyn FnMut(usize, f64)| {
             let own = if node < n { self.adjacency[node].as_slice() } else { &[] };
             for &(m, k) in own.iter() {
                 if self.edges[k as usize].status() != EdgeStatus::Blocked {
-                    push(m as usize, self.edges[k as usize].length);
+                    push(m as usize, weigh(node, m as usize, self.edges[k as usize].length));
                 }
             }
             for &(m, k) in &extra[node] {
                 if query_edges[k as usize].status() != EdgeStatus::Blocked {
-                    push(m as usize, query_edges[k as usize].length);
+                    push(m as usize, weigh(node, m as usize, query_edges[k as usize].length));
                 }
             }
         };
@@ -378,8 +397,10 @@ impl Roadmap {
                 .map(|(&t, w)| edge(t).check(env, point(w[0]), point(w[1]), self.d_min))
                 .collect();
             if free.iter().all(|&f| f) {
+                let points: Vec<Vec3> = path.iter().map(|&i| point(i)).collect();
+                let length = if climb == 1.0 { length } else { super::path_length(&points) };
                 return Ok(PrePath {
-                    points: path.iter().map(|&i| point(i)).collect(),
+                    points,
                     nodes: path.iter().filter(|&&i| i < n).map(|&i| NodeId(i as u32)).collect(),
                     length,
                 });

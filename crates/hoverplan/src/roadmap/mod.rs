@@ -197,6 +197,21 @@ fn separated(
 }
 
 /// Algorithm 1 on a found pre-path, with the stage's timings so far.
+/// A query of `map` whose search weighs height changes `climb` times ([`Roadmap::query_climbing`]),
+/// refined; `None` when it finds no path (it densifies nothing).
+pub fn query_climbing(
+    set: &ScenarioSettings,
+    env: &Environment,
+    map: &Roadmap,
+    start: Vec3,
+    goal: Vec3,
+    climb: f64,
+) -> Option<PathResult> {
+    let t = Instant::now();
+    let prepath = map.query_climbing(env, start, goal, climb).ok()?;
+    Some(refined_result(set, env, prepath, 0.0, t.elapsed().as_secs_f64(), 0))
+}
+
 fn refined_result(
     set: &ScenarioSettings,
     env: &Environment,

@@ -802,3 +802,21 @@ fn the_effort_guess_starts_near_the_optimum() {
     assert!(2 * rep.iterations < paper.iterations, "{} vs {} iterations", rep.iterations, paper.iterations);
     assert!(rep.objective <= paper.objective * 1.02, "{} vs {}", rep.objective, paper.objective);
 }
+
+/// SIMPLE seed 0 (the README's first command) has a shortest roadmap path over the low box, and
+/// from the effort guess along it the plan flew over it at J ≈ 1.0 · 10⁻³. The effort guess
+/// also descends along the path of a climb-averse search and keeps the cheaper one: the plan
+/// passes beside the box at the J the other seeds reach (7.1 · 10⁻⁵).
+#[test]
+fn the_effort_guess_takes_the_cheaper_of_two_paths() {
+    let mut s = Scenario::resolve("simple").unwrap();
+    s.settings.solver.initial_guess = InitialGuess::Effort;
+    let p = plan(&s, 0);
+    assert_eq!(p.status, PlanStatus::Success, "{:?}", p.message);
+    assert!(p.solver.objective < 1e-4, "J = {}", p.solver.objective);
+    // The shortest path alone leads over the box.
+    let (_, r) = find_path(&s, 0);
+    let (tr, x0) = hoverplan::plan::transcription_with(&s, &r.unwrap().refined, InitialGuess::Effort);
+    let over = solve(&tr, &x0, &s.settings.solver, &mut ClarabelQp);
+    assert!(over.objective > 5e-4, "J = {}", over.objective);
+}

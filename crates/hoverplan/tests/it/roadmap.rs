@@ -207,3 +207,25 @@ fn region_test_rejects_points_inside_closed_obstacles_only() {
     // Outside the room.
     assert!(!s.env.same_region(start, Vec3::new(8.0, 5.0, 5.0)));
 }
+
+/// A climb-averse search (height changes weighed 10 times) finds SIMPLE seed 0 a path that
+/// climbs a third less than the shortest one (3.3 m of height changes against 5.1), which goes
+/// over the low box; weighed once, it is the shortest path itself.
+#[test]
+fn a_climb_averse_query_climbs_less() {
+    let s = Scenario::resolve("simple").unwrap();
+    let (map, r) = find_path(&s, 0);
+    let shortest = r.unwrap().prepath;
+    let (a, b) = (Vec3::from(s.settings.start), Vec3::from(s.settings.goal));
+    let climb = |p: &[Vec3]| p.windows(2).map(|w| (w[1].z - w[0].z).abs()).sum::<f64>();
+    let averse = map.query_climbing(&s.env, a, b, 10.0).unwrap();
+    assert!(
+        climb(&averse.points) < 0.8 * climb(&shortest.points),
+        "{} vs {}",
+        climb(&averse.points),
+        climb(&shortest.points)
+    );
+    assert!(averse.length >= shortest.length - 1e-9);
+    assert!((averse.length - path_length(&averse.points)).abs() < 1e-9);
+    assert_eq!(map.query_climbing(&s.env, a, b, 1.0).unwrap().points, shortest.points);
+}
