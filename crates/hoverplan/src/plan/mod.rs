@@ -314,9 +314,14 @@ pub fn plan(scenario: &Scenario, seed: u64) -> Plan {
     let mut plan = empty_plan(set, seed);
     let (map, path) = tracing::info_span!("roadmap").in_scope(|| find_path_until(scenario, seed, solve_deadline));
     plan.roadmap = RoadmapSketch::of(&map);
+    // The effort guess chooses its path by the guesses it makes along two (counted as NLP time,
+    // where making a guess belongs); not once the time is up.
+    let late = solve_deadline.is_some_and(|d| Instant::now() >= d);
     let (path, made) = match path {
-        Ok(main) if set.solver.initial_guess == InitialGuess::Effort => {
+        Ok(main) if set.solver.initial_guess == InitialGuess::Effort && !late => {
+            let t = Instant::now();
             let (chosen, made) = cheaper_homotopy(set, &scenario.env, &map, main);
+            plan.timings.nlp += t.elapsed().as_secs_f64();
             (Ok(chosen), made)
         }
         other => (other, None),
