@@ -22,7 +22,7 @@
 //! tracking guess's 10.3 / 7.3 / 10.4 / 13.8 and the paper's 10.5 / 20.0 / 9.5 / 13.5. The
 //! rounds cost 7–15 ms a plan.
 
-use super::guess::{AxisMap, M3};
+use super::guess::{AxisMap, Clearance, M3};
 use crate::env::{Environment, Gather, Vec3};
 use crate::nlp::qp::{ClarabelQp, Qp, QpSolver};
 
@@ -59,10 +59,14 @@ pub(super) struct Axis<'a> {
 /// planes, starting from `u`: rounds while each lowers the effort by at least
 /// [`ROUND_DECREASE`]; a round that raises it (one that had to move the flight out of a wall the
 /// fit cut through) or whose QP fails ends the descent at the round before.
-pub(super) fn descend(env: &Environment, d_req: f64, axes: &[Axis; 3], u: &[Vec<f64>; 3]) -> [Vec<f64>; 3] {
+pub(super) fn descend(clear: &Clearance<'_>, axes: &[Axis; 3], u: &[Vec<f64>; 3]) -> [Vec<f64>; 3] {
+    let (env, d_req) = (clear.env, clear.distance);
     let mut best = u.clone();
     let mut best_j = effort(axes, &best);
     for _ in 0..ROUNDS {
+        if clear.deadline.is_some_and(|t| std::time::Instant::now() >= t) {
+            break;
+        }
         let Some(next) = round(env, d_req, axes, &best) else {
             break;
         };

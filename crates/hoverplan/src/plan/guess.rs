@@ -91,8 +91,20 @@ pub fn tracking_guess(
     tracking_guess_in(p, path, n, tf, substeps, y0, None)
 }
 
-/// [`tracking_guess`], its commands then moved by the effort descent (`descent`) within
-/// `clear`'s mesh at its distance, when given.
+/// The mesh the effort descent keeps the flight clear of, the distance it keeps, and when it
+/// must stop (it then returns the commands of its last round).
+#[derive(Debug, Clone, Copy)]
+pub struct Clearance<'a> {
+    /// The mesh.
+    pub env: &'a Environment,
+    /// The distance kept from it, m (the transcription's required distance).
+    pub distance: f64,
+    /// No round starts after this.
+    pub deadline: Option<std::time::Instant>,
+}
+
+/// [`tracking_guess`], its commands then moved by the effort descent (`descent`) clear of
+/// `clear`'s mesh, when given.
 pub fn tracking_guess_in(
     p: &VehicleParams,
     path: &[Vec3],
@@ -100,7 +112,7 @@ pub fn tracking_guess_in(
     tf: f64,
     substeps: usize,
     y0: &State,
-    clear: Option<(&Environment, f64)>,
+    clear: Option<Clearance<'_>>,
 ) -> (Vec<Control>, Vec<State>) {
     if n < 3 {
         // Each axis's end state (position, velocity, attitude or thrust) takes three commands.
@@ -141,7 +153,7 @@ pub fn tracking_guess_in(
         };
         fits[axis] = u;
     }
-    if let Some((env, d_req)) = clear {
+    if let Some(clear) = clear {
         let dat = sample_substeps(substeps, DESCENT_SAMPLES);
         let dmaps = axis_maps(p, h / substeps as f64, &dat);
         let axes: [super::descent::Axis; 3] = std::array::from_fn(|axis| super::descent::Axis {
@@ -151,7 +163,7 @@ pub fn tracking_guess_in(
             bounds: if axis < 2 { (lo[axis], hi[axis]) } else { (lo[2] - th, hi[2] - th) },
             weight: W[axis],
         });
-        fits = super::descent::descend(env, d_req, &axes, &fits);
+        fits = super::descent::descend(&clear, &axes, &fits);
     }
     for axis in 0..3 {
         let u = &fits[axis];

@@ -11,7 +11,7 @@ mod min_time;
 pub use batch::{Batch, Query};
 pub use export::{plan_json, plan_json_in, write_csv};
 pub use fly::{fly, Flight, FlyOptions, Replan, MIN_REPLAN_BUDGET};
-pub use guess::{arc_length_guess, tracking_guess, tracking_guess_in};
+pub use guess::{arc_length_guess, tracking_guess, tracking_guess_in, Clearance};
 pub use min_time::{min_time, min_time_weighted, Probe};
 
 use crate::env::Environment;
@@ -186,14 +186,21 @@ pub fn transcription_in<'a>(
     refined: &[Vec3],
     guess: InitialGuess,
 ) -> (Transcription<'a>, Vec<f64>) {
-    transcription_from(set, env, refined, initial_guess(set, env, refined, guess))
+    transcription_from(set, env, refined, initial_guess(set, env, refined, guess, None))
 }
 
 /// An NLP's first iterate: N controls and N + 1 knots.
 type Guess = (Vec<Control>, Vec<State>);
 
-/// The scenario's first iterate along `refined` by `guess`.
-fn initial_guess(set: &ScenarioSettings, env: &Environment, refined: &[Vec3], guess: InitialGuess) -> Guess {
+/// The scenario's first iterate along `refined` by `guess` (the effort guess's descent starting
+/// no round after `deadline`).
+fn initial_guess(
+    set: &ScenarioSettings,
+    env: &Environment,
+    refined: &[Vec3],
+    guess: InitialGuess,
+    deadline: Option<Instant>,
+) -> Guess {
     let p = &set.vehicle;
     let n = set.horizon_steps;
     let h = set.final_time / n as f64;
@@ -204,7 +211,8 @@ fn initial_guess(set: &ScenarioSettings, env: &Environment, refined: &[Vec3], gu
         InitialGuess::Tracking => tracking_guess(p, refined, n, set.final_time, substeps, &y0),
         InitialGuess::Effort => {
             let d_req = required_distance(set.solver.collision, p, set.d_min, h / substeps as f64);
-            tracking_guess_in(p, refined, n, set.final_time, substeps, &y0, Some((env, d_req)))
+            let clear = Clearance { env, distance: d_req, deadline };
+            tracking_guess_in(p, refined, n, set.final_time, substeps, &y0, Some(clear))
         }
     }
 }
@@ -320,7 +328,7 @@ pub fn plan(scenario: &Scenario, seed: u64) -> Plan {
     let (path, made) = match path {
         Ok(main) if set.solver.initial_guess == InitialGuess::Effort && !late => {
             let t = Instant::now();
-            let (chosen, made) = cheaper_homotopy(set, &scenario.env, &map, main);
+            let (chosen, made) = cheaper_homotopy(set, &scenario.env, &map, main, solve_deadline);
             plan.timings.nlp += t.elapsed().as_secs_f64();
             (Ok(chosen), made)
         }
@@ -347,6 +355,7 @@ fn cheaper_homotopy(
     env: &Environment,
     map: &Roadmap,
     main: crate::roadmap::PathResult,
+    deadline: Option<Instant>,
 ) -> (crate::roadmap::PathResult, Option<Guess>) {
     let (start, goal) = (Vec3::from(set.start), Vec3::from(set.goal));
     let Some(mut alt) = crate::roadmap::query_climbing(set, env, map, start, goal, CLIMB) else {
@@ -357,8 +366,8 @@ fn cheaper_homotopy(
     }
     // The two descents are independent: on two threads the second costs no wall-clock time.
     let (guess_main, guess_alt) = rayon::join(
-        || initial_guess(set, env, &main.refined, InitialGuess::Effort),
-        || initial_guess(set, env, &alt.refined, InitialGuess::Effort),
+        || initial_guess(set, env, &main.refined, InitialGuess::Effort, deadline),
+        || initial_guess(set, env, &alt.refined, InitialGuess::Effort, deadline),
     );
     let (jm, ja) = (effort_of(set, &guess_main.0), effort_of(set, &guess_alt.0));
     tracing::debug!(main = jm, climb_averse = ja, "effort guesses of the two paths");
@@ -449,7 +458,7 @@ pub(crate) fn solve_path(
         let made_now = match made.iter().chain(made_guesses.iter()).find(|m| m.0 == guess) {
             Some(m) => m.1.clone(),
             None => {
-                let g = initial_guess(set, env, &path.refined, guess);
+                let g = initial_guess(set, env, &path.refined, guess, solve_deadline);
                 made_guesses.push((guess, g.clone()));
                 g
             }

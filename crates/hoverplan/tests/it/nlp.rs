@@ -820,3 +820,25 @@ fn the_effort_guess_takes_the_cheaper_of_two_paths() {
     let over = solve(&tr, &x0, &s.settings.solver, &mut ClarabelQp);
     assert!(over.objective > 5e-4, "J = {}", over.objective);
 }
+
+/// The effort descent starts no round after its deadline: with one already past it returns the
+/// tracking guess unchanged, without one it moves it.
+#[test]
+fn the_effort_descent_starts_no_round_after_its_deadline() {
+    use hoverplan::plan::{tracking_guess, tracking_guess_in, Clearance};
+    let s = Scenario::resolve("twostorey").unwrap();
+    let set = &s.settings;
+    let (_, r) = find_path(&s, 1);
+    let refined = r.unwrap().refined;
+    let n = set.horizon_steps;
+    let h = set.final_time / n as f64;
+    let substeps = set.integrator.substeps(h);
+    let y0 = hover_state(&set.vehicle, set.start, 0.0);
+    let guess = |deadline| {
+        let clear = Clearance { env: &s.env, distance: set.d_min, deadline };
+        tracking_guess_in(&set.vehicle, &refined, n, set.final_time, substeps, &y0, Some(clear))
+    };
+    let fitted = tracking_guess(&set.vehicle, &refined, n, set.final_time, substeps, &y0);
+    assert_eq!(guess(Some(std::time::Instant::now())), fitted);
+    assert_ne!(guess(None).0, fitted.0);
+}
