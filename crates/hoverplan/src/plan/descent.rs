@@ -20,7 +20,7 @@
 //! `hoverplan bench --seeds 1..100 --threads 2 --initial-guess effort`: 100/100 on all four,
 //! mean SQP iterations SIMPLE / MAZE / TWOSTOREY / CAVE 10.0 / 7.5 / 4.0 / 6.8 against the
 //! tracking guess's 10.3 / 7.3 / 10.4 / 13.8 and the paper's 10.5 / 20.0 / 9.5 / 13.5. The
-//! rounds cost 7–15 ms a plan.
+//! rounds cost 7–15 ms a path on seed 1 of SIMPLE, MAZE and CAVE (about three each).
 
 use super::guess::{AxisMap, Clearance, M3};
 use crate::env::{Environment, Gather, Vec3};
