@@ -22,7 +22,7 @@
 //! tracking guess's 10.3 / 7.3 / 10.4 / 13.8 and the paper's 10.5 / 20.0 / 9.5 / 13.5. The
 //! rounds cost 7–15 ms a path on seed 1 of SIMPLE, MAZE and CAVE (about three each).
 
-use super::guess::{AxisMap, Clearance, M3};
+use super::guess::{apply, AxisMap, Clearance, M3};
 use crate::env::{Environment, Gather, Vec3};
 use crate::nlp::qp::{ClarabelQp, Qp, QpSolver};
 
@@ -88,10 +88,9 @@ fn effort(axes: &[Axis; 3], u: &[Vec<f64>; 3]) -> f64 {
     (0..3).map(|a| axes[a].weight * u[a].iter().map(|v| v * v).sum::<f64>()).sum()
 }
 
-/// Φ s + Γ u.
-fn step(map: &AxisMap, s: &[f64; 3], u: f64) -> [f64; 3] {
-    let (phi, gam) = map;
-    std::array::from_fn(|r| (0..3).map(|k| phi[r][k] * s[k]).sum::<f64>() + gam[r] * u)
+/// Φ s + Γ u for the map (Φ, Γ).
+fn step((phi, gam): &AxisMap, s: &[f64; 3], u: f64) -> [f64; 3] {
+    apply(phi, gam, s, u)
 }
 
 /// One QP round from `u`.
@@ -178,15 +177,16 @@ fn round(env: &Environment, d_req: f64, axes: &[Axis; 3], u: &[Vec<f64>; 3]) -> 
             let terms: [(Vec<(usize, f64)>, f64); 3] = std::array::from_fn(|a| pos_terms(a, i, j));
             // The trust box on the interval's end alone: the samples between follow it within
             // centimetres, and a box on each took 3 times the QP time.
-            let boxed = j + 1 == samples;
-            for (a, (t, k)) in terms.iter().enumerate().filter(|_| boxed) {
-                let row = qp.b_in.len();
-                for &(c, v) in t {
-                    qp.a_in.push((row, c, v));
-                    qp.a_in.push((row + 1, c, -v));
+            if j + 1 == samples {
+                for (a, (t, k)) in terms.iter().enumerate() {
+                    let row = qp.b_in.len();
+                    for &(c, v) in t {
+                        qp.a_in.push((row, c, v));
+                        qp.a_in.push((row + 1, c, -v));
+                    }
+                    qp.b_in.push(pb[a] + TRUST - k);
+                    qp.b_in.push(-(pb[a] - TRUST) + k);
                 }
-                qp.b_in.push(pb[a] + TRUST - k);
-                qp.b_in.push(-(pb[a] - TRUST) + k);
             }
             let near = env.segment_triangles_gather(pb, pb, &query, hint);
             hint = near.first().map(|f| f.0).or(hint);

@@ -262,7 +262,7 @@ impl AxisModel {
 }
 
 /// Φ s + Γ u.
-fn apply(phi: &M3, gam: &[f64; 3], s: &[f64; 3], u: f64) -> [f64; 3] {
+pub(super) fn apply(phi: &M3, gam: &[f64; 3], s: &[f64; 3], u: f64) -> [f64; 3] {
     let phi_s = mat_vec(phi, s);
     std::array::from_fn(|r| phi_s[r] + gam[r] * u)
 }

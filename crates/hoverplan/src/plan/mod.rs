@@ -443,8 +443,7 @@ pub(crate) fn solve_path(
         attempts.push((set.solver.initial_guess, false, fallback));
     }
     let mut report = None;
-    let made: Option<(InitialGuess, Guess)> = made.map(|m| (set.solver.initial_guess, m));
-    let mut made_guesses: Vec<(InitialGuess, Guess)> = Vec::new();
+    let mut made: Vec<(InitialGuess, Guess)> = made.map(|m| (set.solver.initial_guess, m)).into_iter().collect();
     let limit = set.time_limit.unwrap_or(f64::INFINITY);
     // What stands if the time runs out before the first solve.
     plan.status = PlanStatus::Timeout;
@@ -455,11 +454,11 @@ pub(crate) fn solve_path(
         }
         let t = Instant::now();
         // Each guess is made once: the effort guess's descent is the costly one.
-        let made_now = match made.iter().chain(made_guesses.iter()).find(|m| m.0 == guess) {
+        let made_now = match made.iter().find(|m| m.0 == guess) {
             Some(m) => m.1.clone(),
             None => {
                 let g = initial_guess(set, env, &path.refined, guess, solve_deadline);
-                made_guesses.push((guess, g.clone()));
+                made.push((guess, g.clone()));
                 g
             }
         };
