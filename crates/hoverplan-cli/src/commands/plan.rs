@@ -2,7 +2,7 @@
 
 use crate::args::{CollisionArg, ContactArg, GuessArg, ObjectiveArg, PlanArgs, SolverArg, SolverFlags};
 use hoverplan::nlp::{Backend, CollisionMode, Contact, InitialGuess};
-use hoverplan::plan::{min_time_weighted, plan, plan_json, write_csv, Plan, PlanStatus};
+use hoverplan::plan::{min_time, plan, plan_json, write_csv, MinTimeOptions, Plan, PlanStatus};
 use hoverplan::scenario::Scenario;
 use std::process::ExitCode;
 use std::time::Instant;
@@ -71,7 +71,9 @@ pub fn run(args: PlanArgs, v: super::Verbosity) -> anyhow::Result<ExitCode> {
             if !(w.is_finite() && w >= 0.0) {
                 anyhow::bail!("--time-weight {w}: must be a non-negative number");
             }
-            let (p, s2, probes) = super::with_threads(args.flags.threads, || min_time_weighted(&s, seed, 0.02, w))?;
+            let (p, s2, probes) = super::with_threads(args.flags.threads, || {
+                min_time(&s, seed, &MinTimeOptions { effort_weight: w, ..MinTimeOptions::default() })
+            })?;
             (p, s2, Some(probes))
         }
     };

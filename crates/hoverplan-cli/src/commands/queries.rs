@@ -2,7 +2,7 @@
 //! on one world (see `hoverplan::plan::Batch`).
 
 use crate::args::{ObjectiveArg, PlanArgs};
-use hoverplan::plan::{plan_json_in, Batch, Plan, PlanStatus, Query};
+use hoverplan::plan::{plan_json, Batch, Plan, PlanStatus, Query};
 use hoverplan::scenario::Scenario;
 use rayon::prelude::*;
 use std::path::Path;
@@ -157,12 +157,9 @@ pub fn run(s: &Scenario, path: &Path, args: &PlanArgs, load_s: f64) -> anyhow::R
                     Err(why) => batch.invalid(args.seed, why.clone()),
                 })
                 .collect();
-            for ((line, row), p) in rows.iter().zip(&plans) {
+            for ((line, _), p) in rows.iter().zip(&plans) {
                 total += 1;
-                let mut doc = match row {
-                    Ok(q) => plan_json_in(s, &batch.settings_for(q), p, load_s),
-                    Err(_) => plan_json_in(s, &s.settings, p, load_s),
-                };
+                let mut doc = plan_json(s, p, load_s);
                 sources.record(&mut doc);
                 writeln!(w, "{doc}")?;
                 if p.status == PlanStatus::Success {

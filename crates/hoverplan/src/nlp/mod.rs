@@ -14,7 +14,7 @@ pub mod transcription;
 mod tuning;
 
 pub use settings::{Backend, CollisionMode, Contact, InitialGuess, IpoptHessian, IpoptOption, SolverSettings};
-pub use solve::{solve, SolveOptions};
+pub use solve::{solve, BackendError, SolveOptions};
 pub use sqp::{SolveReport, SolverStatus, SqpState};
 pub use transcription::{Evaluation, Transcription};
 pub use tuning::{

@@ -52,7 +52,7 @@ pub enum InitialGuess {
     /// nearly satisfy the dynamics (`plan::tracking_guess`).
     Tracking,
     /// The tracking guess's commands moved by a few convex QPs to the linearized model's least
-    /// effort that keeps the sampled flight clear of the mesh (`plan::tracking_guess_in`): the
+    /// effort that keeps the sampled flight clear of the mesh (`plan::Problem` with `InitialGuess::Effort`): the
     /// NLP starts near its optimum; along the cheaper (by that guess) of the roadmap's shortest
     /// path and a climb-averse one. Over seeds 1..100 it takes 65–68 % off the paper guess's SQP
     /// iterations on MAZE and TWOSTOREY, but CAVE's plans' J is 3.2 % poorer at the median than

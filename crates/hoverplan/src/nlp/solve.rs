@@ -3,7 +3,9 @@
 
 use super::qp::ClarabelQp;
 use super::settings::{Backend, SolverSettings};
-use super::sqp::{self, SolveReport, SolverStatus, SqpState};
+#[cfg(doc)]
+use super::sqp::SolverStatus;
+use super::sqp::{self, SolveReport, SqpState};
 use super::transcription::Transcription;
 use std::time::Instant;
 
@@ -20,13 +22,25 @@ pub struct SolveOptions<'a> {
     pub resume: Option<&'a SqpState>,
 }
 
+/// Why a backend could not run at all (a build without it, a library that would not start, an
+/// IPOPT status from −10 down): the same from any starting point, so a planner does not retry.
+/// Not converging is not this: it is a [`SolverStatus`] of the report.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("the {backend} backend could not run: {reason}")]
+pub struct BackendError {
+    /// The backend's name, as `solver.backend` spells it.
+    pub backend: &'static str,
+    /// What went wrong.
+    pub reason: String,
+}
+
 /// Solves the NLP `tr` from `x0` with the backend `set.backend` names: our SQP (its QPs by
 /// Clarabel) or, in a build with the feature `ipopt`, IPOPT.
 ///
 /// Not converging is a status of the report ([`SolverStatus`]), not an error. A backend this
-/// build lacks, or one that cannot start, gives status `NumericalError` at `x0`, its reason in
-/// the report's `failure` and in the log; scenario settings are validated against the build
-/// beforehand, so planners only meet this through hand-made settings.
+/// build lacks, or one that cannot start or work on the problem at all, is a [`BackendError`];
+/// scenario settings are validated against the build beforehand, so planners only meet this
+/// through hand-made settings or a failing IPOPT.
 ///
 /// ```
 /// use hoverplan::nlp::{self, SolveOptions, SolverStatus};
@@ -36,50 +50,40 @@ pub struct SolveOptions<'a> {
 /// let (_, path) = s.find_path(1);
 /// let (tr, x0) = Problem::of(&s).build(&path.unwrap().refined);
 /// let set = &s.settings.solver;
-/// let whole = nlp::solve(&tr, &x0, set, SolveOptions::default());
+/// let whole = nlp::solve(&tr, &x0, set, SolveOptions::default())?;
 /// assert_eq!(whole.status, SolverStatus::Converged);
 ///
 /// // Cut short after three iterations, then resumed: the same iterate as the whole solve.
 /// let short = nlp::SolverSettings { max_iterations: 3, ..set.clone() };
-/// let first = nlp::solve(&tr, &x0, &short, SolveOptions::default());
-/// let rest = nlp::solve(&tr, &x0, set, SolveOptions { resume: first.resume.as_ref(), ..Default::default() });
+/// let first = nlp::solve(&tr, &x0, &short, SolveOptions::default())?;
+/// let rest = nlp::solve(&tr, &x0, set, SolveOptions { resume: first.resume.as_ref(), ..Default::default() })?;
 /// assert_eq!(rest.x, whole.x);
-/// # Ok::<(), hoverplan::scenario::ScenarioError>(())
+/// # Ok::<(), Box<dyn std::error::Error>>(())
 /// ```
-pub fn solve(tr: &Transcription, x0: &[f64], set: &SolverSettings, options: SolveOptions<'_>) -> SolveReport {
+pub fn solve(
+    tr: &Transcription,
+    x0: &[f64],
+    set: &SolverSettings,
+    options: SolveOptions<'_>,
+) -> Result<SolveReport, BackendError> {
     let SolveOptions { deadline, resume } = options;
     let resume = resume.filter(|r| r.fits(tr));
     let x0 = resume.map_or(x0, |r| &r.x[..]);
-    let failed = |why: String| {
-        tracing::error!("{why}");
-        let why = format!("the {} backend could not run: {why}", set.backend.name());
-        let ev = tr.evaluate(x0, false);
-        SolveReport {
-            status: SolverStatus::NumericalError,
-            x: x0.to_vec(),
-            iterations: 0,
-            objective: ev.cost,
-            max_violation: ev.max_violation,
-            last_step: f64::NAN,
-            qp_s: 0.0,
-            eval_s: 0.0,
-            hessian_s: 0.0,
-            stationarity: f64::NAN,
-            history: Vec::new(),
-            failure: Some(why),
-            resume: None,
-        }
+    let failed = |reason: String| {
+        let e = BackendError { backend: set.backend.name(), reason };
+        tracing::error!("{e}");
+        e
     };
     match set.backend {
-        Backend::Sqp => match resume {
+        Backend::Sqp => Ok(match resume {
             Some(r) => sqp::solve_resumed(tr, r, set, &mut ClarabelQp, deadline),
             None => sqp::solve_until(tr, x0, set, &mut ClarabelQp, deadline),
-        },
+        }),
         #[cfg(feature = "ipopt")]
-        Backend::Ipopt => super::ipopt::solve_until(tr, x0, set, deadline).unwrap_or_else(|e| failed(e.to_string())),
+        Backend::Ipopt => super::ipopt::solve_until(tr, x0, set, deadline).map_err(|e| failed(e.to_string())),
         #[cfg(not(feature = "ipopt"))]
         Backend::Ipopt => {
-            failed("solver.backend = ipopt, but this build has no IPOPT backend (feature `ipopt`)".into())
+            Err(failed("solver.backend = ipopt, but this build has no IPOPT backend (feature `ipopt`)".into()))
         }
     }
 }

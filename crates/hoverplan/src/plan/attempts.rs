@@ -50,6 +50,18 @@ impl AttemptSetup {
         SolverSettings { penalty: self.penalty, ..solver.clone() }
     }
 
+    /// The attempt of a backend that could not run: no iteration, status `numerical_error`.
+    pub(crate) fn failed(&self) -> Attempt {
+        Attempt {
+            initial_guess: self.guess,
+            gap_rows: self.gap_rows,
+            penalty: self.penalty,
+            solver_status: SolverStatus::NumericalError,
+            iterations: 0,
+            status: PlanStatus::NotConverged,
+        }
+    }
+
     /// The report of this attempt, solved to `rep`, which led to `status`.
     pub(crate) fn record(&self, rep: &SolveReport, status: PlanStatus) -> Attempt {
         Attempt {
@@ -132,12 +144,9 @@ pub(crate) fn message(
             "the solver converged but verification failed: min clearance {:.3} m at t = {:.2} s (d_min {}), end error {:.3} m, end speed {:.3} m/s",
             rv.min_clearance, rv.min_clearance_time, d_min, rv.end_position_error, rv.end_speed
         ),
-        _ => match &rep.failure {
-            Some(why) => why.clone(),
-            None => format!(
-                "solver stopped: {:?} after {} iterations, max violation {:.2e}",
-                rep.status, rep.iterations, rep.max_violation
-            ),
-        },
+        _ => format!(
+            "solver stopped: {:?} after {} iterations, max violation {:.2e}",
+            rep.status, rep.iterations, rep.max_violation
+        ),
     })
 }

@@ -93,7 +93,7 @@ impl<'a> Batch<'a> {
     }
 
     /// The scenario's settings with the query's start and goal: what its plan was made with.
-    pub fn settings_for(&self, q: &Query) -> ScenarioSettings {
+    fn settings_for(&self, q: &Query) -> ScenarioSettings {
         let mut set = self.scenario.settings.clone();
         set.start = q.start;
         set.goal = q.goal;

@@ -1,7 +1,7 @@
 //! plan.json (format "hoverplan.plan/1", a public contract) and the 10 ms trajectory CSV.
 
 use super::report::Plan;
-use crate::scenario::{Scenario, ScenarioSettings};
+use crate::scenario::Scenario;
 use crate::verify::dense_rollout;
 use serde_json::{json, Value};
 use std::io::Write;
@@ -20,14 +20,10 @@ fn num(v: f64) -> Value {
 }
 
 /// The plan.json document. `load_s` is the time spent reading the mesh and building its BVH.
+/// The start and goal are the plan's own (a batch query's, where it has them); a plan without a
+/// roadmap sketch (batch plans share theirs) has `"roadmap": null`.
 pub fn plan_json(scenario: &Scenario, plan: &Plan, load_s: f64) -> Value {
-    plan_json_in(scenario, &scenario.settings, plan, load_s)
-}
-
-/// [`plan_json`] for a plan made with `set` in place of the scenario's settings (a batch query:
-/// its own start and goal). A plan without a roadmap sketch (batch plans share theirs) has
-/// `"roadmap": null`.
-pub fn plan_json_in(scenario: &Scenario, set: &ScenarioSettings, plan: &Plan, load_s: f64) -> Value {
+    let set = &scenario.settings;
     let t = &plan.timings;
     let v = plan.verification.as_ref();
     json!({
@@ -36,8 +32,8 @@ pub fn plan_json_in(scenario: &Scenario, set: &ScenarioSettings, plan: &Plan, lo
             "name": scenario.name,
             "mesh": scenario.mesh_source.display().to_string(),
             "d_min": set.d_min,
-            "start": set.start,
-            "goal": set.goal,
+            "start": plan.start,
+            "goal": plan.goal,
             "final_time": set.final_time,
             "horizon_steps": set.horizon_steps,
         },

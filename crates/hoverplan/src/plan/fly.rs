@@ -358,7 +358,10 @@ fn replan(
     if let Some(k) = opt.replan_iterations {
         solver.max_iterations = k.max(1);
     }
-    let mut rep = solve(&tr, &x0, &solver, SolveOptions { deadline, resume });
+    let mut rep = match solve(&tr, &x0, &solver, SolveOptions { deadline, resume }) {
+        Ok(rep) => rep,
+        Err(e) => return (Err(e.to_string()), 0, None),
+    };
     let cut_short = rep.status == SolverStatus::Timeout
         || (rep.status == SolverStatus::MaxIterations && opt.replan_iterations.is_some());
     let last = if cut_short { rep.resume.take() } else { None };

@@ -61,16 +61,42 @@ impl<'a> Prober<'a> {
     }
 }
 
+/// How [`min_time`] searches.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MinTimeOptions {
+    /// The bracket's relative width at which a search stops.
+    pub rel_tol: f64,
+    /// Seconds of flight time one unit of J is worth (J is ~1e-4 on the built-ins, so weights
+    /// around 1e4 to 1e5 matter); 0: the fastest verified flight, whatever its effort.
+    pub effort_weight: f64,
+}
+
+impl Default for MinTimeOptions {
+    /// The CLI's `--objective min-time`: a 2 % bracket, no effort weight.
+    fn default() -> Self {
+        MinTimeOptions { rel_tol: 0.02, effort_weight: 0.0 }
+    }
+}
+
 /// The fastest verified plan found, the scenario with its tf set to that time, and every probe.
-/// `rel_tol` is the bracket's relative width at which the search stops. When even the scenario's
-/// own tf gives no verified plan, that plan is returned as it is.
+/// Bisection over tf down from the scenario's own; when even that tf gives no verified plan,
+/// that plan is returned as it is.
+///
+/// With an `effort_weight` w > 0 it then trades flight time against control effort: the
+/// verified plan minimizing tf + w · J over tf between the fastest verified time and the
+/// scenario's tf, by a golden-section search (the score falls with J as tf grows, then rises
+/// with tf; each probe is an ordinary verified plan).
 ///
 /// With `time_limit` set, it bounds the whole search: each probe gets what remains, and the
 /// search ends with the best verified plan so far when it runs out.
-pub fn min_time(scenario: &Scenario, seed: u64, rel_tol: f64) -> (Plan, Scenario, Vec<Probe>) {
+pub fn min_time(scenario: &Scenario, seed: u64, options: &MinTimeOptions) -> (Plan, Scenario, Vec<Probe>) {
+    let MinTimeOptions { rel_tol, effort_weight: weight } = *options;
     let mut prober = Prober::new(scenario, seed);
-    let (p, s) = fastest(&mut prober, rel_tol);
-    (p, s, prober.probes)
+    let (fast, fast_s) = fastest(&mut prober, rel_tol);
+    if fast.status != PlanStatus::Success || weight <= 0.0 {
+        return (fast, fast_s, prober.probes);
+    }
+    weighted(prober, fast, fast_s, rel_tol, weight)
 }
 
 /// The bisection of [`min_time`] on `prober`.
@@ -100,18 +126,16 @@ fn fastest(prober: &mut Prober, rel_tol: f64) -> (Plan, Scenario) {
     (best, best_s)
 }
 
-/// Trades flight time against control effort: the verified plan minimizing tf + `weight` · J
-/// over tf between the fastest verified time ([`min_time`]) and the scenario's tf, by a
-/// golden-section search (the score falls with J as tf grows, then rises with tf; each probe is an
-/// ordinary verified plan). `weight` is in seconds per unit of J (J is ~1e-4 on the built-ins, so
-/// weights around 1e4 to 1e5 matter). Probes of both searches are returned; a time limit covers
-/// both.
-pub fn min_time_weighted(scenario: &Scenario, seed: u64, rel_tol: f64, weight: f64) -> (Plan, Scenario, Vec<Probe>) {
-    let mut prober = Prober::new(scenario, seed);
-    let (fast, fast_s) = fastest(&mut prober, rel_tol);
-    if fast.status != PlanStatus::Success || weight <= 0.0 {
-        return (fast, fast_s, prober.probes);
-    }
+/// The golden-section search of [`min_time`] with an effort weight, from the fastest verified
+/// plan `fast`.
+fn weighted(
+    mut prober: Prober<'_>,
+    fast: Plan,
+    fast_s: Scenario,
+    rel_tol: f64,
+    weight: f64,
+) -> (Plan, Scenario, Vec<Probe>) {
+    let scenario = prober.scenario;
     let score = |p: &Plan, tf: f64| {
         if p.status == PlanStatus::Success {
             tf + weight * p.solver.objective

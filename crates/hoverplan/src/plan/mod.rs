@@ -36,11 +36,9 @@ mod problem;
 mod report;
 
 pub use batch::{Batch, Query};
-pub use descent::Clearance;
-pub use export::{plan_json, plan_json_in, write_csv};
+pub use export::{plan_json, write_csv};
 pub use fly::{fly, Flight, FlyOptions, Replan, MIN_REPLAN_BUDGET};
-pub use guess::{arc_length_guess, tracking_guess, tracking_guess_in};
-pub use min_time::{min_time, min_time_weighted, Probe};
+pub use min_time::{min_time, MinTimeOptions, Probe};
 pub use pipeline::plan;
 pub use planner::Planner;
 pub use problem::{Guess, Problem};

@@ -122,8 +122,24 @@ pub(crate) fn solve_path(
         let t = Instant::now();
         let (controls, states) = guesses.get(&problem, &path.refined, setup.guess);
         let (tr, x0) = problem.gap_rows(setup.gap_rows).build_from(&path.refined, &controls, states);
-        let rep =
-            nlp::solve(&tr, &x0, &setup.solver(&set.solver), SolveOptions { deadline: solve_deadline, resume: None });
+        let rep = match nlp::solve(
+            &tr,
+            &x0,
+            &setup.solver(&set.solver),
+            SolveOptions { deadline: solve_deadline, resume: None },
+        ) {
+            Ok(rep) => rep,
+            Err(e) => {
+                // A backend that could not run at all would fail the same way from any guess.
+                plan.timings.nlp += t.elapsed().as_secs_f64();
+                plan.status = PlanStatus::NotConverged;
+                plan.solver.attempts.push(setup.failed());
+                plan.message = Some(e.to_string());
+                plan.controls.clear();
+                plan.states.clear();
+                break;
+            }
+        };
         tracing::info!(guess = ?setup.guess, gap_rows = setup.gap_rows, penalty = setup.penalty, status = ?rep.status, iterations = rep.iterations, objective = rep.objective, "nlp solved");
         plan.timings.nlp += t.elapsed().as_secs_f64();
         plan.controls = (1..=n).map(|i| tr.control(&rep.x, i)).collect();
@@ -142,8 +158,7 @@ pub(crate) fn solve_path(
         plan.status = attempts::plan_status(rep.status, safe);
         plan.solver.attempts.push(setup.record(&rep, plan.status));
         plan.message = attempts::message(plan.status, &rep, rv.as_ref(), limit, set.d_min);
-        // A backend that could not run at all would fail the same way from any guess.
-        if hopeless || rep.failure.is_some() {
+        if hopeless {
             break;
         }
         report = rv;

@@ -145,6 +145,10 @@ pub struct Plan {
     pub status: PlanStatus,
     /// The seed used.
     pub seed: u64,
+    /// The start it was planned from (the scenario's, or a batch query's own).
+    pub start: [f64; 3],
+    /// The goal it was planned to.
+    pub goal: [f64; 3],
     /// Knot times (N + 1).
     pub times: Vec<f64>,
     /// u_1..u_N.
@@ -177,6 +181,8 @@ impl Plan {
         Plan {
             status: PlanStatus::NoPath,
             seed,
+            start: set.start,
+            goal: set.goal,
             times: (0..=n).map(|i| i as f64 * h).collect(),
             controls: Vec::new(),
             states: Vec::new(),

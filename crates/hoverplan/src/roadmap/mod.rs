@@ -24,6 +24,7 @@ mod settings;
 
 pub use error::RoadmapError;
 pub use graph::{Disconnected, Edge, EdgeStatus, NodeId, PrePath, Roadmap};
-pub use query::{build_roadmap, find_path, query_climbing, query_densifying, query_shared, PathQuery, PathResult};
+pub use query::{build_roadmap, find_path, PathQuery, PathResult};
+pub(crate) use query::{query_climbing, query_shared};
 pub use refine::{refine, subdivide};
 pub use settings::{EdgeChecking, RoadmapSettings};

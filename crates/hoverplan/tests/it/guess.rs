@@ -2,7 +2,7 @@
 //! its descent keeps its deadline.
 
 use hoverplan::env::Vec3;
-use hoverplan::model::{hover_state, position};
+use hoverplan::model::position;
 use hoverplan::nlp::{solve, InitialGuess, SolveOptions, SolverStatus};
 use hoverplan::plan::{plan, PlanStatus, Problem};
 use hoverplan::scenario::Scenario;
@@ -21,7 +21,7 @@ fn the_effort_guess_starts_near_the_optimum() {
         let (tr, x0) = Problem::of(&s).with_guess(g).build(&refined);
         let start = tr.evaluate(&x0, false);
         let knots: Vec<Vec3> = (0..=tr.n).map(|i| position(&tr.state(&x0, i))).collect();
-        (start, knots, solve(&tr, &x0, set, SolveOptions::default()))
+        (start, knots, solve(&tr, &x0, set, SolveOptions::default()).expect("the SQP backend runs"))
     };
     let (_, _, paper) = solve_from(InitialGuess::Paper);
     let (tracking, _, _) = solve_from(InitialGuess::Tracking);
@@ -51,7 +51,7 @@ fn the_effort_guess_takes_the_cheaper_of_two_paths() {
     // The shortest path alone leads over the box.
     let (_, r) = s.find_path(0);
     let (tr, x0) = Problem::of(&s).with_guess(InitialGuess::Effort).build(&r.unwrap().refined);
-    let over = solve(&tr, &x0, &s.settings.solver, SolveOptions::default());
+    let over = solve(&tr, &x0, &s.settings.solver, SolveOptions::default()).expect("the SQP backend runs");
     assert!(over.objective > 5e-4, "J = {}", over.objective);
 }
 
@@ -59,20 +59,12 @@ fn the_effort_guess_takes_the_cheaper_of_two_paths() {
 /// tracking guess unchanged, without one it moves it.
 #[test]
 fn the_effort_descent_starts_no_round_after_its_deadline() {
-    use hoverplan::plan::{tracking_guess, tracking_guess_in, Clearance};
     let s = Scenario::resolve("twostorey").unwrap();
-    let set = &s.settings;
     let (_, r) = s.find_path(1);
     let refined = r.unwrap().refined;
-    let n = set.horizon_steps;
-    let h = set.final_time / n as f64;
-    let substeps = set.integrator.substeps(h);
-    let y0 = hover_state(&set.vehicle, set.start, 0.0);
-    let guess = |deadline| {
-        let clear = Clearance { env: &s.env, distance: set.d_min, deadline };
-        tracking_guess_in(&set.vehicle, &refined, n, set.final_time, substeps, &y0, Some(clear))
-    };
-    let fitted = tracking_guess(&set.vehicle, &refined, n, set.final_time, substeps, &y0);
-    assert_eq!(guess(Some(std::time::Instant::now())), fitted);
-    assert_ne!(guess(None).0, fitted.0);
+    let effort =
+        |deadline| Problem::of(&s).with_guess(InitialGuess::Effort).guess_deadline(deadline).initial_guess(&refined);
+    let fitted = Problem::of(&s).with_guess(InitialGuess::Tracking).initial_guess(&refined);
+    assert_eq!(effort(Some(std::time::Instant::now())), fitted);
+    assert_ne!(effort(None).0, fitted.0);
 }

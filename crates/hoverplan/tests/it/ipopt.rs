@@ -16,7 +16,7 @@ fn ipopt_reaches_the_sqp_optimum_of_a_tiny_problem() {
     s.settings.horizon_steps = 4;
     let path = [Vec3::from(s.settings.start), Vec3::from(s.settings.goal)];
     let (tr, x0) = Problem::of(&s).build(&path);
-    let sqp = solve(&tr, &x0, &s.settings.solver, SolveOptions::default());
+    let sqp = solve(&tr, &x0, &s.settings.solver, SolveOptions::default()).expect("the SQP backend runs");
     let rep = ipopt::solve_until(&tr, &x0, &s.settings.solver, None).unwrap();
     assert_eq!(rep.status, SolverStatus::Converged, "{rep:?}");
     assert!(rep.max_violation <= 1e-6, "{}", rep.max_violation);

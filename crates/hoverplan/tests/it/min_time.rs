@@ -1,13 +1,13 @@
 //! Minimum time: the fastest verified flight by bisection over tf, and the trade of flight time
 //! against effort.
 
-use hoverplan::plan::PlanStatus;
+use hoverplan::plan::{min_time, MinTimeOptions, PlanStatus};
 use hoverplan::scenario::Scenario;
 
 #[test]
 fn min_time_finds_a_shorter_verified_flight() {
     let s = Scenario::resolve("simple").unwrap();
-    let (p, found, probes) = hoverplan::plan::min_time(&s, 1, 0.1);
+    let (p, found, probes) = min_time(&s, 1, &MinTimeOptions { rel_tol: 0.1, effort_weight: 0.0 });
     assert_eq!(p.status, PlanStatus::Success);
     assert!(found.settings.final_time < s.settings.final_time, "{}", found.settings.final_time);
     assert_eq!(*p.times.last().unwrap(), found.settings.final_time);
@@ -23,8 +23,8 @@ fn min_time_finds_a_shorter_verified_flight() {
 #[test]
 fn a_time_weight_trades_flight_time_for_effort() {
     let s = Scenario::resolve("simple").unwrap();
-    let (fast, fast_s, _) = hoverplan::plan::min_time(&s, 1, 0.1);
-    let (p, found, probes) = hoverplan::plan::min_time_weighted(&s, 1, 0.1, 2e4);
+    let (fast, fast_s, _) = min_time(&s, 1, &MinTimeOptions { rel_tol: 0.1, effort_weight: 0.0 });
+    let (p, found, probes) = min_time(&s, 1, &MinTimeOptions { rel_tol: 0.1, effort_weight: 2e4 });
     assert_eq!(p.status, PlanStatus::Success);
     assert!(p.verification.as_ref().unwrap().safe);
     let (tf, tf_fast) = (found.settings.final_time, fast_s.settings.final_time);

@@ -56,7 +56,7 @@ fn kkt_conditions_hold_at_the_solution_of_a_tiny_problem() {
     let s = tiny();
     let path = [Vec3::from(s.settings.start), Vec3::from(s.settings.goal)];
     let (tr, x0) = Problem::of(&s).build(&path);
-    let rep = solve(&tr, &x0, &s.settings.solver, SolveOptions::default());
+    let rep = solve(&tr, &x0, &s.settings.solver, SolveOptions::default()).expect("the SQP backend runs");
     assert_eq!(rep.status, SolverStatus::Converged, "{rep:?}");
     let ev = tr.evaluate(&rep.x, true);
     assert!(ev.max_defect <= 1e-6, "defects {}", ev.max_defect);
@@ -84,11 +84,11 @@ fn a_perturbed_guess_converges_to_the_same_objective() {
     let s = tiny();
     let path = [Vec3::from(s.settings.start), Vec3::from(s.settings.goal)];
     let (tr, x0) = Problem::of(&s).build(&path);
-    let base = solve(&tr, &x0, &s.settings.solver, SolveOptions::default());
+    let base = solve(&tr, &x0, &s.settings.solver, SolveOptions::default()).expect("the SQP backend runs");
     let mut rng = ChaCha8Rng::seed_from_u64(5);
     for _ in 0..3 {
         let x: Vec<f64> = x0.iter().map(|v| v + rng.random_range(-0.02..0.02)).collect();
-        let rep = solve(&tr, &x, &s.settings.solver, SolveOptions::default());
+        let rep = solve(&tr, &x, &s.settings.solver, SolveOptions::default()).expect("the SQP backend runs");
         assert_eq!(rep.status, SolverStatus::Converged);
         assert!(
             (rep.objective - base.objective).abs() <= 1e-4 * base.objective,
@@ -284,16 +284,17 @@ fn a_resumed_solve_continues_the_interrupted_one() {
     let (_, r) = s.find_path(1);
     let (tr, x0) = Problem::of(&s).build(&r.unwrap().refined);
     let set = s.settings.solver.clone();
-    let whole = solve(&tr, &x0, &set, SolveOptions::default());
+    let whole = solve(&tr, &x0, &set, SolveOptions::default()).expect("the SQP backend runs");
     assert_eq!(whole.status, SolverStatus::Converged);
     let k = 4;
     assert!(whole.iterations > k + 2, "{} iterations", whole.iterations);
     let mut short = set.clone();
     short.max_iterations = k;
-    let first = solve(&tr, &x0, &short, SolveOptions::default());
+    let first = solve(&tr, &x0, &short, SolveOptions::default()).expect("the SQP backend runs");
     assert_eq!(first.status, SolverStatus::MaxIterations);
     let state = first.resume.expect("a state to resume from");
-    let rest = solve(&tr, &x0, &set, SolveOptions { resume: Some(&state), deadline: None });
+    let rest =
+        solve(&tr, &x0, &set, SolveOptions { resume: Some(&state), deadline: None }).expect("the SQP backend runs");
     assert_eq!(rest.status, SolverStatus::Converged);
     assert_eq!(k + rest.iterations, whole.iterations);
     for (j, h) in rest.history.iter().enumerate() {
@@ -302,4 +303,22 @@ fn a_resumed_solve_continues_the_interrupted_one() {
     }
     assert_eq!(rest.x, whole.x);
     assert!(whole.resume.is_none(), "a converged solve leaves nothing to resume");
+}
+
+/// A backend this build lacks is an error of `nlp::solve`, not a status; a planner given such
+/// hand-made settings (scenario files are validated before) reports it as the plan's message.
+#[cfg(not(feature = "ipopt"))]
+#[test]
+fn a_missing_backend_is_an_error_and_the_plan_says_why() {
+    let mut s = tiny();
+    s.settings.solver.backend = hoverplan::nlp::Backend::Ipopt;
+    let (_, r) = s.find_path(1);
+    let (tr, x0) = Problem::of(&s).build(&r.unwrap().refined);
+    let e = solve(&tr, &x0, &s.settings.solver, SolveOptions::default()).expect_err("no IPOPT in this build");
+    assert_eq!(e.backend, "ipopt");
+    assert!(e.to_string().contains("feature `ipopt`"), "{e}");
+    let p = hoverplan::Planner::new(&s).seed(1).plan();
+    assert_eq!(p.status, hoverplan::PlanStatus::NotConverged);
+    assert_eq!(p.message.as_deref(), Some(e.to_string().as_str()));
+    assert!(p.controls.is_empty(), "nothing unsolved is handed out to be flown");
 }

@@ -19,7 +19,7 @@ fn a_collapsed_trust_region_far_from_feasible_ends_the_attempt() {
     s.settings.solver.initial_guess = hoverplan::nlp::InitialGuess::Paper;
     let (_, r) = s.find_path(62);
     let (tr, x0) = Problem::of(&s).build(&r.unwrap().refined);
-    let rep = solve(&tr, &x0, &s.settings.solver, SolveOptions::default());
+    let rep = solve(&tr, &x0, &s.settings.solver, SolveOptions::default()).expect("the SQP backend runs");
     assert_eq!(rep.status, SolverStatus::Infeasible);
     assert!(rep.max_violation > s.settings.solver.acceptable_violation, "{}", rep.max_violation);
     assert!(rep.iterations < s.settings.solver.max_iterations);
@@ -149,10 +149,10 @@ fn with_and_without_projection(name: &str, seed: u64) -> (SolveReport, SolveRepo
     assert!(set.project_stalled, "on by default");
     let (_, r) = s.find_path(seed);
     let (tr, x0) = Problem::of(&s).build(&r.unwrap().refined);
-    let projected = solve(&tr, &x0, set, SolveOptions::default());
+    let projected = solve(&tr, &x0, set, SolveOptions::default()).expect("the SQP backend runs");
     let mut off = set.clone();
     off.project_stalled = false;
-    let crept = solve(&tr, &x0, &off, SolveOptions::default());
+    let crept = solve(&tr, &x0, &off, SolveOptions::default()).expect("the SQP backend runs");
     assert_eq!(projected.status, SolverStatus::Converged, "{name} {seed}");
     let ev = tr.evaluate(&projected.x, false);
     assert!(ev.max_defect <= set.tol_violation && ev.max_collision <= set.tol_clearance);
@@ -201,7 +201,7 @@ fn a_j_still_climbing_from_the_hover_guess_is_no_stall() {
     let (_, r) = s.find_path(1);
     let refined = r.unwrap().refined;
     let (tr, x0) = Problem::of(&s).with_guess(InitialGuess::Paper).build(&refined);
-    let from_hover = solve(&tr, &x0, set, SolveOptions::default());
+    let from_hover = solve(&tr, &x0, set, SolveOptions::default()).expect("the SQP backend runs");
     assert_eq!(from_hover.status, SolverStatus::Converged);
     assert!(from_hover.iterations > 5, "{} iterations", from_hover.iterations);
     // J climbed over the first five iterations, and the solve went on past them.
@@ -209,7 +209,7 @@ fn a_j_still_climbing_from_the_hover_guess_is_no_stall() {
     assert!(h[0].objective == 0.0 && h[4].objective > 0.0);
     // It ends within 5 % of the J reached from the tracking guess on the same path.
     let (tr, x0) = Problem::of(&s).with_guess(InitialGuess::Tracking).build(&refined);
-    let tracking = solve(&tr, &x0, set, SolveOptions::default());
+    let tracking = solve(&tr, &x0, set, SolveOptions::default()).expect("the SQP backend runs");
     assert_eq!(tracking.status, SolverStatus::Converged);
     assert!(
         (from_hover.objective - tracking.objective).abs() <= 0.05 * tracking.objective,
@@ -234,7 +234,7 @@ fn a_step_that_drives_a_chord_through_a_wall_is_backtracked() {
     // The first full step was cut back, and no accepted iterate went 2 · d_min deep.
     let (_, r) = s.find_path(101);
     let (tr, x0) = Problem::of(&s).build(&r.unwrap().refined);
-    let rep = solve(&tr, &x0, &s.settings.solver, SolveOptions::default());
+    let rep = solve(&tr, &x0, &s.settings.solver, SolveOptions::default()).expect("the SQP backend runs");
     assert!(rep.history[0].alpha < 1.0, "{:?}", rep.history[0]);
     assert!(rep.history.iter().all(|h| h.max_violation < 2.0 * s.settings.d_min), "{:?}", rep.history);
 }
@@ -250,9 +250,9 @@ fn a_solve_started_at_its_own_solution_ends_at_once() {
     let set = &s.settings.solver;
     let (_, r) = s.find_path(1);
     let (tr, x0) = Problem::of(&s).with_guess(InitialGuess::Effort).build(&r.unwrap().refined);
-    let first = solve(&tr, &x0, set, SolveOptions::default());
+    let first = solve(&tr, &x0, set, SolveOptions::default()).expect("the SQP backend runs");
     assert_eq!(first.status, SolverStatus::Converged);
-    let again = solve(&tr, &first.x, set, SolveOptions::default());
+    let again = solve(&tr, &first.x, set, SolveOptions::default()).expect("the SQP backend runs");
     assert_eq!(again.status, SolverStatus::Converged);
     assert!(again.iterations <= 2, "{} iterations", again.iterations);
     assert!(again.objective <= first.objective * 1.02, "{} vs {}", again.objective, first.objective);

@@ -211,6 +211,15 @@ pub enum IpoptError {
         /// Its value, as given.
         value: String,
     },
+    /// IPOPT could not work on the problem at all (a status from −10 down: not enough degrees
+    /// of freedom, an invalid number in the problem, an internal error).
+    #[error("IPOPT returned {name} ({code})")]
+    Failed {
+        /// IPOPT's name for the status.
+        name: &'static str,
+        /// The status code.
+        code: i32,
+    },
 }
 
 /// IPOPT with MUMPS keeps global state: solves are run one at a time, process-wide.

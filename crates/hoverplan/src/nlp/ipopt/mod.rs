@@ -159,6 +159,10 @@ pub fn solve_until(
     };
     let mut x = x0.to_vec();
     let (code, _) = ffi::solve(&def, &options, &mut nlp, &mut x)?;
+    // Statuses from -10 down mean IPOPT could not work on the problem at all.
+    if code.0 <= -10 {
+        return Err(IpoptError::Failed { name: code.name(), code: code.0 });
+    }
     let ev = tr.evaluate_fixed(&x, false);
     let feasible = ev.max_defect <= set.tol_violation && ev.max_collision <= set.tol_clearance;
     let status = match code {
@@ -190,8 +194,6 @@ pub fn solve_until(
         hessian_s: nlp.hessian_s,
         stationarity: f64::NAN,
         history: Vec::new(),
-        // Statuses from -10 down mean IPOPT could not work on the problem at all.
-        failure: (code.0 <= -10).then(|| format!("IPOPT returned {} ({})", code.name(), code.0)),
         resume: None,
     })
 }

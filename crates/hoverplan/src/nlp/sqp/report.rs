@@ -51,8 +51,6 @@ pub struct SolveReport {
     pub stationarity: f64,
     /// One entry per iteration.
     pub history: Vec<IterationLog>,
-    /// Why a backend could not run (it then returns its starting point), for the plan's message.
-    pub failure: Option<String>,
     /// From the SQP, when it stopped on its deadline or iteration limit: where it stood, to
     /// resume from.
     pub resume: Option<SqpState>,
@@ -114,7 +112,6 @@ impl Progress {
             hessian_s: self.hessian_s,
             stationarity: self.stationarity,
             history: self.history,
-            failure: None,
             resume: None,
         }
     }
