@@ -27,11 +27,10 @@ pub fn run(args: PlotArgs) -> anyhow::Result<ExitCode> {
     // Every 10th millisecond is plenty for a 1600-pixel figure.
     let samples: Vec<(f64, State)> = states.iter().enumerate().step_by(10).map(|(i, s)| (i as f64 * dt, *s)).collect();
     let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
-    // The figure is drawn into a private directory, then written to --out like every output.
-    let scratch = tempfile::tempdir()?;
-    let png = scratch.path().join("plan.png");
-    let result = draw(&png, &plan, &w, &samples, h)
-        .and_then(|()| Ok(std::fs::read(&png)?))
+    // The figure is drawn into memory, encoded, then written to --out like every output.
+    let mut rgb = vec![0u8; 3 * (SIZE.0 * SIZE.1) as usize];
+    let result = draw(&mut rgb, &plan, &w, &samples, h)
+        .and_then(|()| encode_png(&rgb, SIZE))
         .and_then(|bytes| Ok(hoverplan::atomic::write_atomic(&args.out, &bytes)?));
     match result {
         Ok(()) => {
@@ -44,14 +43,23 @@ pub fn run(args: PlotArgs) -> anyhow::Result<ExitCode> {
     }
 }
 
-fn draw(
-    path: &std::path::Path,
-    plan: &PlanFile,
-    w: &super::verify::World,
-    s: &[(f64, State)],
-    h: f64,
-) -> anyhow::Result<()> {
-    let root = BitMapBackend::new(path, (1600, 1500)).into_drawing_area();
+/// The figure's size in pixels.
+const SIZE: (u32, u32) = (1600, 1500);
+
+/// An 8-bit RGB PNG of `rgb` (rows top to bottom).
+fn encode_png(rgb: &[u8], (width, height): (u32, u32)) -> anyhow::Result<Vec<u8>> {
+    let mut out = Vec::new();
+    let mut enc = png::Encoder::new(&mut out, width, height);
+    enc.set_color(png::ColorType::Rgb);
+    enc.set_depth(png::BitDepth::Eight);
+    let mut writer = enc.write_header()?;
+    writer.write_image_data(rgb)?;
+    writer.finish()?;
+    Ok(out)
+}
+
+fn draw(rgb: &mut [u8], plan: &PlanFile, w: &super::verify::World, s: &[(f64, State)], h: f64) -> anyhow::Result<()> {
+    let root = BitMapBackend::with_buffer(rgb, SIZE).into_drawing_area();
     root.fill(&WHITE)?;
     let title = format!(
         "{} — {} ({} intervals, tf = {} s)",
