@@ -99,6 +99,14 @@ pub fn run(args: PlanArgs, v: super::Verbosity) -> anyhow::Result<ExitCode> {
     Ok(if p.status == PlanStatus::Success { ExitCode::SUCCESS } else { ExitCode::from(1) })
 }
 
+/// "12000 triangles", with the degenerate ones kept as segments and points when there are any.
+fn mesh_summary(m: &hoverplan::env::MeshStats) -> String {
+    match m.degenerate {
+        0 => format!("{} triangles", m.triangles),
+        d => format!("{} triangles, {d} of them degenerate, kept as segments and points", m.triangles),
+    }
+}
+
 fn print_summary(s: &Scenario, p: &Plan, load_s: f64, v: super::Verbosity) {
     let status = serde_json::to_value(p.status).ok().and_then(|v| v.as_str().map(String::from)).unwrap_or_default();
     crate::say!("{} seed {}: {status}", s.name, p.seed);
@@ -110,8 +118,9 @@ fn print_summary(s: &Scenario, p: &Plan, load_s: f64, v: super::Verbosity) {
     }
     let t = &p.timings;
     crate::say!(
-        "  timings: load {:.1} ms | roadmap {:.1} ms, query {:.1} ms, refine {:.1} ms, nlp {:.1} ms, verify {:.1} ms, total {:.1} ms",
+        "  timings: load {:.1} ms ({}) | roadmap {:.1} ms, query {:.1} ms, refine {:.1} ms, nlp {:.1} ms, verify {:.1} ms, total {:.1} ms",
         load_s * 1e3,
+        mesh_summary(s.env.stats()),
         t.roadmap * 1e3,
         t.query * 1e3,
         t.refine * 1e3,

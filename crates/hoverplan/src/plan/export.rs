@@ -37,6 +37,7 @@ pub fn plan_json(scenario: &Scenario, plan: &Plan, load_s: f64) -> Value {
             "final_time": set.final_time,
             "horizon_steps": set.horizon_steps,
         },
+        "mesh_stats": scenario.env.stats(),
         "vehicle": set.vehicle,
         "seed": plan.seed,
         "status": plan.status,
