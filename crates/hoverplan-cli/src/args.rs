@@ -59,7 +59,8 @@ pub enum Command {
     /// Plan a trajectory: roadmap, refined path, multiple-shooting NLP, independent verification.
     /// Exit 0 when the plan is verified safe, 1 when no safe plan was found, 2 on bad input.
     Plan(PlanArgs),
-    /// Run plans over scenarios and seeds and print the paper's Table II beside ours.
+    /// Run plans over scenarios and seeds and print the paper's Table II beside ours, then the
+    /// median, p95 and max of total time and iterations per scenario and over all.
     Bench(BenchArgs),
     /// Check a plan.json independently: re-simulate its controls with 1 ms steps, exact clearance
     /// of the whole flown curve, bounds, end hover. Exit 0 safe, 1 unsafe, 2 bad input.
@@ -152,10 +153,11 @@ pub struct VerifyArgs {
     pub scenario: Option<String>,
 }
 
-/// `hoverplan bench [--scenarios ...] [--seeds A..B] [--out bench.json]`
+/// `hoverplan bench [--scenarios NAME|FILE|DIR,...] [--seeds A..B] [--out bench.json]`
 #[derive(Debug, clap::Args)]
 pub struct BenchArgs {
-    /// Comma-separated built-in names or scenario files.
+    /// Comma-separated built-in names, scenario files or directories (a directory stands for
+    /// every `*.toml` file in it, sorted by name; e.g. `benchmarks/worlds`).
     #[arg(long, default_value = "simple,maze,twostorey,cave", value_delimiter = ',')]
     pub scenarios: Vec<String>,
     /// Seeds as an inclusive range `A..B` (or a single seed).
@@ -324,7 +326,8 @@ pub enum ScenarioCommand {
     /// Generate a large world for scale tests: `<dir>/<kind>-<N>.<format>` and
     /// `<dir>/<kind>-<N>.toml` with about N triangles, deterministic given the seed.
     Generate {
-        /// `cave` (CAVE's tube, tessellated finer) or `city` (streets between buildings).
+        /// `cave` (CAVE's tube, tessellated finer), `city` (streets between buildings), `rooms`
+        /// (a floor of rooms and doors), `forest` (thin poles) or `stairs` (a stairwell).
         #[arg(long, value_enum)]
         kind: WorldKindArg,
         /// About how many triangles.
@@ -354,6 +357,12 @@ pub enum WorldKindArg {
     Cave,
     /// Streets between buildings.
     City,
+    /// Rooms joined by 0.9 m doors.
+    Rooms,
+    /// Thin poles on a clearing.
+    Forest,
+    /// Three storeys joined by stairwells.
+    Stairs,
 }
 
 /// Mesh file formats for export.

@@ -926,3 +926,98 @@ fn a_flight_that_starts_at_its_goal_holds_its_hover() {
     let o = hoverplan(&["verify", flight.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(0), "{}{}", stdout(&o), stderr(&o));
 }
+
+/// `bench --scenarios DIR` runs every `*.toml` in the directory, sorted by name, and prints the
+/// per-scenario and overall spread of total time and iterations; `--out` keeps its keys and adds
+/// `stats`. An empty directory, or one with a broken file, is bad input naming it.
+#[test]
+fn bench_runs_a_directory_of_scenarios_with_per_world_and_overall_stats() {
+    let dir = tempfile::tempdir().unwrap();
+    let worlds = dir.path().join("worlds");
+    export_builtin("simple", &worlds);
+    let a = std::fs::read_to_string(worlds.join("simple.toml")).unwrap();
+    let b = a.replacen("name = \"simple\"", "name = \"b-simple\"", 1);
+    assert_ne!(a, b, "the exported file names its scenario");
+    std::fs::write(worlds.join("b-simple.toml"), b).unwrap();
+    std::fs::write(worlds.join("notes.txt"), "not a scenario").unwrap();
+    let json = dir.path().join("bench.json");
+    let o = hoverplan(&[
+        "bench",
+        "--scenarios",
+        worlds.to_str().unwrap(),
+        "--seeds",
+        "1..1",
+        "--threads",
+        "1",
+        "--out",
+        json.to_str().unwrap(),
+        "-q",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let out = stdout(&o);
+    // Table II first, then the spread table: a row per scenario in file-name order, then overall.
+    let spread = &out[out.find("total s: median p95 max").expect("the spread table's header")..];
+    let row = |name: &str| spread.lines().position(|l| l.starts_with(&format!("{name} "))).expect(name);
+    assert!(row("b-simple") < row("simple") && row("simple") < row("overall"), "{spread}");
+    assert!(spread.lines().nth(row("overall")).unwrap().contains("2/2"), "{spread}");
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(v["format"], "hoverplan.bench/1");
+    assert_eq!(v["runs"].as_array().unwrap().len(), 2);
+    let names: Vec<&str> =
+        v["stats"]["scenarios"].as_array().unwrap().iter().map(|s| s["name"].as_str().unwrap()).collect();
+    assert_eq!(names, ["b-simple", "simple"]);
+    let overall = &v["stats"]["overall"];
+    assert_eq!((overall["runs"].as_u64(), overall["verified"].as_u64()), (Some(2), Some(2)));
+    for key in ["total_s", "iterations", "attempts"] {
+        let s = &overall[key];
+        let (m, p, x) = (s["median"].as_f64().unwrap(), s["p95"].as_f64().unwrap(), s["max"].as_f64().unwrap());
+        assert!(m > 0.0 && m <= p && p <= x, "{key}: {s}");
+    }
+    assert_eq!(overall["last_resort"].as_u64(), Some(0));
+    // A directory and a name can be mixed.
+    let o = hoverplan(&["bench", "--scenarios", &format!("simple,{}", worlds.display()), "--seeds", "1", "-q"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+
+    let empty = dir.path().join("empty");
+    std::fs::create_dir(&empty).unwrap();
+    let o = hoverplan(&["bench", "--scenarios", empty.to_str().unwrap(), "--seeds", "1"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("no *.toml scenario files") && stderr(&o).contains("empty"), "{}", stderr(&o));
+    std::fs::write(worlds.join("c-broken.toml"), "name = \"broken\"\nmesh = \"simple.obj\"\nd_min = \"far\"\n")
+        .unwrap();
+    let o = hoverplan(&["bench", "--scenarios", worlds.to_str().unwrap(), "--seeds", "1"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("c-broken.toml"), "{}", stderr(&o));
+    assert!(stdout(&o).is_empty(), "nothing is planned before every file loads: {}", stdout(&o));
+}
+
+/// The kinds added for the benchmark suite generate the same bytes for the same seed, other
+/// worlds for other seeds, and scenarios that load with start and goal in free space.
+#[test]
+fn generated_rooms_forest_and_stairs_are_deterministic_and_usable() {
+    let dir = tempfile::tempdir().unwrap();
+    for kind in ["rooms", "forest", "stairs"] {
+        let mut meshes = Vec::new();
+        for (sub, seed) in [("a", "1"), ("b", "1"), ("c", "2")] {
+            let d = dir.path().join(format!("{kind}-{sub}"));
+            let o = hoverplan(&[
+                "scenario",
+                "generate",
+                "--kind",
+                kind,
+                "--triangles",
+                "3000",
+                "--seed",
+                seed,
+                d.to_str().unwrap(),
+            ]);
+            assert_eq!(o.status.code(), Some(0), "{kind}: {}", stderr(&o));
+            let toml = d.join(format!("{kind}-3000.toml"));
+            let o = hoverplan(&["scenario", "check", toml.to_str().unwrap()]);
+            assert_eq!(o.status.code(), Some(0), "{kind}: {}", stderr(&o));
+            meshes.push(std::fs::read(d.join(format!("{kind}-3000.obj"))).unwrap());
+        }
+        assert_eq!(meshes[0], meshes[1], "{kind}: same seed, same world");
+        assert_ne!(meshes[0], meshes[2], "{kind}: another seed, another world");
+    }
+}

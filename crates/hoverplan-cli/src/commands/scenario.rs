@@ -49,6 +49,9 @@ pub fn run(cmd: ScenarioCommand) -> anyhow::Result<ExitCode> {
             let kind = match kind {
                 WorldKindArg::Cave => builtin::WorldKind::Cave,
                 WorldKindArg::City => builtin::WorldKind::City,
+                WorldKindArg::Rooms => builtin::WorldKind::Rooms,
+                WorldKindArg::Forest => builtin::WorldKind::Forest,
+                WorldKindArg::Stairs => builtin::WorldKind::Stairs,
             };
             let (settings, soup) = builtin::generate_world(kind, triangles, seed);
             let name = settings.name.clone().unwrap_or_default();
