@@ -201,6 +201,17 @@ impl Roadmap {
     /// Adds up to `count` sampled nodes and reconnects the graph (statuses of surviving edges are
     /// kept). Returns how many nodes were added (fewer when the draw budget runs out).
     fn add_nodes(&mut self, env: &Environment, count: usize) -> usize {
+        let added = self.sample(env, count, None);
+        self.connect(env);
+        added
+    }
+
+    /// Samples up to `count` free nodes (uniform, or by the bridge test with `bridge` = its
+    /// longest bridge) into the node list, without reconnecting; returns how many.
+    fn sample(&mut self, env: &Environment, count: usize, bridge: Option<f64>) -> usize {
+        if count == 0 {
+            return 0;
+        }
         let budget = count.saturating_mul(self.settings.max_draws_per_node);
         let (pts, draws) = sample_free(
             env,
@@ -211,24 +222,33 @@ impl Roadmap {
             &self.nodes,
             count,
             budget,
+            bridge,
             &mut self.rng,
         );
         self.draws += draws;
         let added = pts.len();
         self.nodes.extend(pts);
-        self.connect(env);
         added
     }
 
-    /// Doubles the node count (up to `max_nodes_factor × base`), for a query that failed.
-    /// Returns the number of nodes added (0 at the cap).
+    /// Doubles the node count (up to `max_nodes_factor × base`), for a query that failed:
+    /// `bridge_fraction` of the new nodes by the bridge test, the rest uniform. Returns the
+    /// number of nodes added (0 at the cap, or when neither kind of draw finds a free point).
     pub fn densify(&mut self, env: &Environment, base: usize) -> usize {
         let cap = (self.settings.max_nodes_factor * base as f64) as usize;
         let want = self.nodes.len().max(1).min(cap.saturating_sub(self.nodes.len()));
         if want == 0 {
             return 0;
         }
-        self.add_nodes(env, want)
+        let bridges = (want as f64 * self.settings.bridge_fraction).round() as usize;
+        let mut added = 0;
+        if bridges > 0 {
+            let length = self.settings.bridge_length(self.d_min);
+            added += self.sample(env, bridges, Some(length));
+        }
+        added += self.sample(env, want - bridges, None);
+        self.connect(env);
+        added
     }
 
     /// The k nearest other nodes of `p` (within the radius, if one is set) as `(index, distance)`.

@@ -31,6 +31,14 @@ pub struct RoadmapSettings {
     /// On a closed mesh, reject samples on the other side of the surface from the start (they
     /// can never join its path). No effect on open triangle soups.
     pub same_region_only: bool,
+    /// The share of each densification round's new nodes drawn by the bridge test (midpoints
+    /// of short segments whose ends both lie within d_min of the mesh: doorways and gaps), the
+    /// rest uniformly; 0 densifies uniformly. The first roadmap is always uniform, as the
+    /// paper's. Measured in docs/performance.md ("The world suite").
+    pub bridge_fraction: f64,
+    /// The bridge test's longest bridge in m; `None` means 4 d_min (a wall of thickness up to
+    /// about 2 d_min, fattened by d_min on each side, can be straddled).
+    pub bridge_length: Option<f64>,
 }
 
 impl Default for RoadmapSettings {
@@ -43,6 +51,8 @@ impl Default for RoadmapSettings {
             max_draws_per_node: 1000,
             d_incr: None,
             same_region_only: true,
+            bridge_fraction: 0.5,
+            bridge_length: None,
         }
     }
 }
@@ -69,7 +79,20 @@ impl RoadmapSettings {
                 return Err(("roadmap.d_incr", format!("{d} (must be positive)")));
             }
         }
+        if !(self.bridge_fraction.is_finite() && (0.0..=1.0).contains(&self.bridge_fraction)) {
+            return Err(("roadmap.bridge_fraction", format!("{} (must be between 0 and 1)", self.bridge_fraction)));
+        }
+        if let Some(l) = self.bridge_length {
+            if !(l.is_finite() && l > 0.0) {
+                return Err(("roadmap.bridge_length", format!("{l} (must be positive)")));
+            }
+        }
         Ok(())
+    }
+
+    /// The bridge test's longest bridge for a given d_min.
+    pub fn bridge_length(&self, d_min: f64) -> f64 {
+        self.bridge_length.unwrap_or(4.0 * d_min)
     }
 
     /// Algorithm 1's d_incr for a given d_min.

@@ -230,3 +230,27 @@ fn a_climb_averse_query_climbs_less() {
     assert!((averse.length - path_length(&averse.points)).abs() < 1e-9);
     assert_eq!(map.query_climbing(&s.env, a, b, 1.0).unwrap().points, shortest.points);
 }
+
+/// Doorways are narrow passages: in the generated rooms world (seed 2, the benchmark suite's
+/// gen-rooms-5000-s2) with d_min 0.25 m each door leaves a 0.4 × 1.6 m window through a 0.2 m
+/// wall. Densifying uniformly, seed 2's roadmap reaches its node cap with start and goal in
+/// different components; with half of each round drawn by the bridge test it finds the path.
+#[test]
+fn the_bridge_test_finds_the_doorways_uniform_densification_misses() {
+    use hoverplan::scenario::builtin::{generate_world, WorldKind};
+    let (settings, soup) = generate_world(WorldKind::Rooms, 5000, 2);
+    let env = Environment::from_soup(&soup, std::path::Path::new("rooms")).unwrap();
+    let mut s = Scenario::from_parts(settings, env, "rooms".into(), "rooms".into(), "rooms").unwrap();
+    assert!(s.settings.roadmap.bridge_fraction > 0.0, "bridges are on by default");
+    let (map, found) = s.find_path(2);
+    let found = found.expect("the bridge test finds the doors");
+    assert!(found.densify_rounds > 0, "the first, uniform roadmap does not connect them");
+    assert!(map.nodes().len() > s.settings.prm_nodes);
+    s.settings.roadmap.bridge_fraction = 0.0;
+    let (_, uniform) = s.find_path(2);
+    assert!(
+        matches!(uniform, Err(RoadmapError::NoPath { .. })),
+        "uniform densification used to miss them: {:?}",
+        uniform.map(|r| r.densify_rounds)
+    );
+}
