@@ -213,6 +213,9 @@ pub struct SolverFlags {
     /// NLP solver (default: the scenario's `solver.backend`, sqp unless it says otherwise).
     #[arg(long, value_enum)]
     pub solver: Option<SolverArg>,
+    /// The SQP's QP solver (default: the scenario's `solver.qp`).
+    #[arg(long, value_enum)]
+    pub qp: Option<QpArg>,
     /// Collision constraints on the flown curve (sub-step chords) or, as in the paper, on knot chords.
     #[arg(long, value_enum)]
     pub collision: Option<CollisionArg>,
@@ -250,6 +253,15 @@ pub enum SolverArg {
     Sqp,
     /// IPOPT, the paper's solver (needs a build with the `ipopt` feature).
     Ipopt,
+}
+
+/// The SQP's QP solvers.
+#[derive(Debug, Clone, Copy, ValueEnum, PartialEq, Eq)]
+pub enum QpArg {
+    /// Ours: an interior point over the stage structure.
+    Stagewise,
+    /// clarabel's general sparse interior point.
+    Clarabel,
 }
 
 /// Contact measures.

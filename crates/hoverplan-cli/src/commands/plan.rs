@@ -1,7 +1,7 @@
 //! `hoverplan plan`: the whole planner.
 
-use crate::args::{CollisionArg, ContactArg, GuessArg, ObjectiveArg, PlanArgs, SolverArg, SolverFlags};
-use hoverplan::nlp::{Backend, CollisionMode, Contact, InitialGuess};
+use crate::args::{CollisionArg, ContactArg, GuessArg, ObjectiveArg, PlanArgs, QpArg, SolverArg, SolverFlags};
+use hoverplan::nlp::{Backend, CollisionMode, Contact, InitialGuess, QpBackend};
 use hoverplan::plan::{min_time_weighted, plan, plan_json, write_csv, Plan, PlanStatus};
 use hoverplan::scenario::Scenario;
 use std::process::ExitCode;
@@ -23,6 +23,12 @@ pub fn apply_overrides(s: &mut Scenario, flags: &SolverFlags) -> anyhow::Result<
         if let Err((key, why)) = s.settings.solver.validate() {
             anyhow::bail!("--solver: {key} = {why}");
         }
+    }
+    if let Some(q) = flags.qp {
+        s.settings.solver.qp = match q {
+            QpArg::Stagewise => QpBackend::Stagewise,
+            QpArg::Clarabel => QpBackend::Clarabel,
+        };
     }
     if let Some(c) = flags.collision {
         s.settings.solver.collision = match c {

@@ -13,7 +13,9 @@ pub mod sqp;
 pub mod transcription;
 mod tuning;
 
-pub use settings::{Backend, CollisionMode, Contact, InitialGuess, IpoptHessian, IpoptOption, SolverSettings};
+pub use settings::{
+    Backend, CollisionMode, Contact, InitialGuess, IpoptHessian, IpoptOption, QpBackend, SolverSettings,
+};
 pub use solve::{solve, SolveOptions};
 pub use sqp::{SolveReport, SolverStatus, SqpState};
 pub use transcription::{Evaluation, Transcription};

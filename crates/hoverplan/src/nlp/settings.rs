@@ -82,6 +82,27 @@ impl Backend {
     }
 }
 
+/// Which solver runs the SQP's QP subproblems (`[solver] qp`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum QpBackend {
+    /// Ours: a primal-dual interior point over the stage structure (`nlp::qp::StagewiseQp`).
+    Stagewise,
+    /// clarabel's general sparse interior point (`nlp::qp::ClarabelQp`), the test oracle.
+    #[default]
+    Clarabel,
+}
+
+impl QpBackend {
+    /// The name plan.json's `solver.qp` carries.
+    pub fn name(self) -> &'static str {
+        match self {
+            QpBackend::Stagewise => "stagewise",
+            QpBackend::Clarabel => "clarabel",
+        }
+    }
+}
+
 /// The Hessian the IPOPT backend is given.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -111,6 +132,8 @@ pub enum IpoptOption {
 pub struct SolverSettings {
     /// The solver: `sqp` (ours, the default) or `ipopt`.
     pub backend: Backend,
+    /// The SQP's QP solver: `stagewise` (ours) or `clarabel`.
+    pub qp: QpBackend,
     /// With `backend = "ipopt"`: the Hessian it gets, `dynamics` or `limited-memory`.
     pub ipopt_hessian: IpoptHessian,
     /// With `backend = "ipopt"`: IPOPT options by name, set after hoverplan's own (so they
@@ -209,6 +232,7 @@ impl Default for SolverSettings {
     fn default() -> Self {
         SolverSettings {
             backend: Backend::Sqp,
+            qp: QpBackend::default(),
             ipopt_hessian: IpoptHessian::Dynamics,
             ipopt_options: BTreeMap::new(),
             collision: CollisionMode::Flown,

@@ -1,8 +1,8 @@
 //! [`solve`], the one entry to the NLP solvers: the backend the settings name, with the
 //! options a solve may take (a deadline, a state to resume from) in [`SolveOptions`].
 
-use super::qp::ClarabelQp;
-use super::settings::{Backend, SolverSettings};
+use super::qp::{ClarabelQp, QpSolver, StagewiseQp};
+use super::settings::{Backend, QpBackend, SolverSettings};
 use super::sqp::{self, SolveReport, SolverStatus, SqpState};
 use super::transcription::Transcription;
 use std::time::Instant;
@@ -21,7 +21,7 @@ pub struct SolveOptions<'a> {
 }
 
 /// Solves the NLP `tr` from `x0` with the backend `set.backend` names: our SQP (its QPs by
-/// Clarabel) or, in a build with the feature `ipopt`, IPOPT.
+/// `set.qp`, stagewise or clarabel) or, in a build with the feature `ipopt`, IPOPT.
 ///
 /// Not converging is a status of the report ([`SolverStatus`]), not an error. A backend this
 /// build lacks, or one that cannot start, gives status `NumericalError` at `x0`, its reason in
@@ -71,10 +71,19 @@ pub fn solve(tr: &Transcription, x0: &[f64], set: &SolverSettings, options: Solv
         }
     };
     match set.backend {
-        Backend::Sqp => match resume {
-            Some(r) => sqp::solve_resumed(tr, r, set, &mut ClarabelQp, deadline),
-            None => sqp::solve_until(tr, x0, set, &mut ClarabelQp, deadline),
-        },
+        Backend::Sqp => {
+            // One QP solver per solve: the stagewise solver's workspace is sized on the first QP
+            // and reused by every later one.
+            let (mut stagewise, mut clarabel) = (StagewiseQp::default(), ClarabelQp::default());
+            let qp: &mut dyn QpSolver = match set.qp {
+                QpBackend::Stagewise => &mut stagewise,
+                QpBackend::Clarabel => &mut clarabel,
+            };
+            match resume {
+                Some(r) => sqp::solve_resumed(tr, r, set, qp, deadline),
+                None => sqp::solve_until(tr, x0, set, qp, deadline),
+            }
+        }
         #[cfg(feature = "ipopt")]
         Backend::Ipopt => super::ipopt::solve_until(tr, x0, set, deadline).unwrap_or_else(|e| failed(e.to_string())),
         #[cfg(not(feature = "ipopt"))]

@@ -24,7 +24,7 @@
 
 use super::axis::{apply, AxisMap, M3};
 use crate::env::{Environment, Gather, Vec3};
-use crate::nlp::qp::{ClarabelQp, Qp, QpSolver};
+use crate::nlp::qp::{ClarabelQp, Qp};
 
 /// Rounds of linearization at most.
 const ROUNDS: usize = 10;
@@ -236,7 +236,7 @@ fn round(env: &Environment, d_req: f64, axes: &[Axis; 3], u: &[Vec<f64>; 3]) -> 
         qp.a_in.push((row, k, -1.0));
         qp.b_in.push(0.0);
     }
-    let sol = ClarabelQp.solve(&qp).ok()?;
+    let sol = ClarabelQp::default().solve_sparse(&qp).ok()?;
     let out: [Vec<f64>; 3] = std::array::from_fn(|a| (0..n).map(|i| sol.x[u_col(a, i)]).collect());
     out.iter().flatten().all(|v| v.is_finite()).then_some(out)
 }

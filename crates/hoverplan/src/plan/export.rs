@@ -56,6 +56,7 @@ pub fn plan_json_in(scenario: &Scenario, set: &ScenarioSettings, plan: &Plan, lo
         },
         "solver": {
             "name": plan.solver.name,
+            "qp": plan.solver.qp,
             "status": plan.solver.status,
             "iterations": plan.solver.iterations,
             "objective": num(plan.solver.objective),

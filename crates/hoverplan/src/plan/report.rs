@@ -52,6 +52,8 @@ pub struct Timings {
 pub struct SolverSummary {
     /// The backend: "sqp" or "ipopt".
     pub name: String,
+    /// The SQP's QP solver: "stagewise" or "clarabel".
+    pub qp: String,
     /// Why it stopped.
     pub status: Option<SolverStatus>,
     /// SQP iterations.
@@ -82,6 +84,7 @@ impl SolverSummary {
     fn unsolved(solver: &SolverSettings) -> Self {
         SolverSummary {
             name: solver.backend.name().into(),
+            qp: solver.qp.name().into(),
             status: None,
             iterations: 0,
             objective: f64::NAN,
@@ -105,6 +108,7 @@ impl SolverSummary {
     ) -> Self {
         SolverSummary {
             name: solver.backend.name().into(),
+            qp: solver.qp.name().into(),
             status: Some(rep.status),
             iterations: rep.iterations,
             objective: rep.objective,

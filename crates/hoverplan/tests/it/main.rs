@@ -11,6 +11,7 @@ mod min_time;
 mod nlp;
 mod plan;
 mod properties;
+mod qp;
 mod regressions;
 mod roadmap;
 mod scenarios;
