@@ -53,6 +53,7 @@ pub fn plan_json(scenario: &Scenario, plan: &Plan, load_s: f64) -> Value {
         },
         "solver": {
             "name": plan.solver.name,
+            "qp": plan.solver.qp,
             "status": plan.solver.status,
             "iterations": plan.solver.iterations,
             "objective": num(plan.solver.objective),
