@@ -88,7 +88,8 @@ impl Backend {
 pub enum QpBackend {
     /// Ours: a primal-dual interior point over the stage structure (`nlp::qp::StagewiseQp`).
     Stagewise,
-    /// clarabel's general sparse interior point (`nlp::qp::ClarabelQp`), the test oracle.
+    /// clarabel's general sparse interior point (`nlp::qp::ClarabelQp`), the test oracle and,
+    /// until the stagewise solver passes every oracle and regression test, the default.
     #[default]
     Clarabel,
 }

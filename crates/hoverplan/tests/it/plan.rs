@@ -109,26 +109,45 @@ fn digest(p: &hoverplan::plan::Plan) -> u64 {
     h
 }
 
+/// Seed 1's plan on each built-in with the QP backend `qp`, digested.
+fn seed_one_digests(qp: hoverplan::nlp::QpBackend) -> Vec<(&'static str, u64)> {
+    hoverplan::scenario::builtin::NAMES
+        .iter()
+        .map(|&name| {
+            let mut s = Scenario::resolve(name).unwrap();
+            s.settings.solver.qp = qp;
+            let d = digest(&plan(&s, 1));
+            eprintln!("(\"{name}\", 0x{d:016x}),");
+            (name, d)
+        })
+        .collect()
+}
+
 /// A change to any of these is a change to the planner's output: make it deliberately and update
-/// the digests (print them with `-- --nocapture`).
+/// the digests (print them with `-- --nocapture`). Clarabel is the default QP backend.
 #[test]
 fn seed_one_plans_match_their_committed_digests() {
-    let expected: [(&str, u64); 4] = [
+    let expected = [
         ("simple", 0x9cd64dd0b5b4b505),
         ("maze", 0xf408192f5cc4fc89),
         ("twostorey", 0xbbec73f42f45739d),
         ("cave", 0x62fcd10f3f966f23),
     ];
-    let mut got = Vec::new();
-    for (name, want) in expected {
-        let p = plan(&Scenario::resolve(name).unwrap(), 1);
-        let d = digest(&p);
-        eprintln!("(\"{name}\", 0x{d:016x}),");
-        got.push((name, d, want));
-    }
-    for (name, d, want) in got {
-        assert_eq!(d, want, "{name}: plan digest changed");
-    }
+    assert_eq!(hoverplan::nlp::SolverSettings::default().qp, hoverplan::nlp::QpBackend::Clarabel);
+    assert_eq!(seed_one_digests(hoverplan::nlp::QpBackend::Clarabel), expected);
+}
+
+/// The same with `qp = "stagewise"`: its plans are as deterministic, and a change to them is as
+/// deliberate.
+#[test]
+fn seed_one_plans_with_the_stagewise_qp_match_their_committed_digests() {
+    let expected = [
+        ("simple", 0x513eb75bf6e6a54f),
+        ("maze", 0x09a6c9f9a6746da3),
+        ("twostorey", 0xa245d3755e922051),
+        ("cave", 0x1d908b6765f6b979),
+    ];
+    assert_eq!(seed_one_digests(hoverplan::nlp::QpBackend::Stagewise), expected);
 }
 
 /// plan.json says how many triangles were read and how many of them are degenerate (kept as the
