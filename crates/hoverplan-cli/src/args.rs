@@ -19,7 +19,8 @@ pub struct Cli {
     pub quiet: bool,
     /// Memory budget the settings are checked against before anything is allocated (roadmap
     /// nodes × neighbours, N × RK4 sub-steps, the verifier's rollout, …), e.g. `6G`, `512M` or
-    /// bytes. Default: a quarter of the machine's RAM.
+    /// bytes. Default: a quarter of the machine's RAM, or half the address-space
+    /// limit (`ulimit -v`) when that is smaller.
     #[arg(long, global = true, value_name = "SIZE", value_parser = parse_size)]
     pub max_memory: Option<u64>,
 }

@@ -1,7 +1,8 @@
 //! The resource budget the settings are checked against before anything is allocated: each
 //! combination of settings that sizes a buffer (roadmap nodes × neighbours, Algorithm 1's
 //! subdivision, N × RK4 sub-steps, the verifier's 1 ms rollout) is estimated in bytes and must
-//! fit the memory budget, by default a quarter of the machine's RAM (`--max-memory` in the CLI,
+//! fit the memory budget, by default a quarter of the machine's RAM or half the process's
+//! address-space limit if that is smaller (`--max-memory` in the CLI,
 //! [`set_memory_budget`] in the library).
 
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -35,12 +36,21 @@ pub fn set_memory_budget(bytes: Option<u64>) {
     BUDGET.store(bytes.unwrap_or(0), Ordering::Relaxed);
 }
 
-/// The memory budget in force, bytes.
+/// The memory budget in force, bytes: the one set, else a quarter of the machine's RAM or half
+/// the process's address-space limit (`ulimit -v`, `prlimit --as`), whichever is smaller (past
+/// that limit an allocation fails, and the process aborts).
 pub fn memory_budget() -> u64 {
     match BUDGET.load(Ordering::Relaxed) {
-        0 => machine_ram() / 4,
+        0 => (machine_ram() / 4).min(address_space_limit().map_or(u64::MAX, |l| l / 2)),
         b => b,
     }
+}
+
+/// The soft address-space limit from `/proc/self/limits`, if there is one.
+fn address_space_limit() -> Option<u64> {
+    let limits = std::fs::read_to_string("/proc/self/limits").ok()?;
+    let line = limits.lines().find(|l| l.starts_with("Max address space"))?;
+    line.trim_start_matches("Max address space").split_whitespace().next()?.parse().ok()
 }
 
 /// The machine's RAM from `/proc/meminfo`, else [`FALLBACK_RAM`].
@@ -74,8 +84,9 @@ impl Need {
             return Ok(());
         }
         Err(format!(
-            "{} = {} needs about {}, more than the memory budget of {} (a quarter of this machine's RAM \
-             unless --max-memory says otherwise); lower them, or raise the budget with --max-memory",
+            "{} = {} needs about {}, more than the memory budget of {} (a quarter of this machine's RAM or half \
+             the address-space limit, unless --max-memory says otherwise); lower them, or raise the budget with \
+             --max-memory",
             self.what,
             self.values,
             human(self.bytes),

@@ -40,9 +40,12 @@ pub fn run(args: FlyArgs) -> anyhow::Result<ExitCode> {
     if let Some(t) = args.time_limit.filter(|t| !(t.is_finite() && *t >= 0.0)) {
         anyhow::bail!("--time-limit {t}: must be a non-negative number of seconds");
     }
-    // Each replan is a transcription of the horizon and a verified rollout of it.
+    // Each replan is a transcription of the horizon and a verified rollout of it; the whole
+    // flight, at most `max_replans` of `execute` intervals (the vehicle holds its hover while
+    // replans fail), is verified by one rollout at the end.
     use hoverplan::budget;
     let max_step = s.settings.integrator.max_step;
+    let longest = FlyOptions::default().max_replans as f64 * args.execute as f64 * args.interval;
     for need in [
         budget::transcription(args.horizon, args.interval, max_step),
         budget::rollout(args.horizon as f64 * args.interval),
@@ -50,6 +53,14 @@ pub fn run(args: FlyArgs) -> anyhow::Result<ExitCode> {
         need.check()
             .map_err(|why| anyhow::anyhow!("--horizon {} / --interval {}: {why}", args.horizon, args.interval))?;
     }
+    budget::rollout(longest).check().map_err(|why| {
+        anyhow::anyhow!(
+            "--interval {} × --execute {} × {} replans (the longest flight, {longest} s): {why}",
+            args.interval,
+            args.execute,
+            FlyOptions::default().max_replans
+        )
+    })?;
     if args.replan_iterations == Some(0) {
         anyhow::bail!("--replan-iterations 0: need at least one SQP iteration per replan");
     }

@@ -7,6 +7,7 @@
 
 use super::dynamics::{derivative_at, Attitude, Control, State, NU, NY};
 use super::VehicleParams;
+use std::time::Instant;
 
 /// Jacobian of a state with respect to the interval's initial state (`dy`, 10×10) and its
 /// control (`du`, 10×3), row-major: `dy[i][j] = ∂y_i/∂y0_j`.
@@ -350,16 +351,47 @@ pub fn rk4_step(p: &VehicleParams, y: &State, u: &Control, h: f64) -> State {
     Stages::of(p, y, u, h).next(h)
 }
 
+/// Sub-steps integrated between two looks at a deadline (a look costs about as much as one
+/// sub-step's stage; this keeps the cost below 0.1 % and a late answer within milliseconds).
+const STEPS_PER_LOOK: usize = 1024;
+
+/// Sub-steps reserved up front at most: an interval of millions that the deadline cuts short
+/// then never reserves gigabytes it does not fill.
+const MAX_RESERVE: usize = 1 << 16;
+
+/// Whether `deadline` has passed, looked at every [`STEPS_PER_LOOK`]-th `step` only.
+#[inline]
+pub(crate) fn late_at(step: usize, deadline: Option<Instant>) -> bool {
+    step % STEPS_PER_LOOK == STEPS_PER_LOOK - 1 && deadline.is_some_and(|d| Instant::now() >= d)
+}
+
 /// The sub-step states of one interval without sensitivities (for merit evaluations).
 pub fn rk4_states(p: &VehicleParams, y0: &State, u: &Control, h: f64, substeps: usize) -> Vec<State> {
+    // Never `None` without a deadline.
+    rk4_states_until(p, y0, u, h, substeps, None).unwrap_or_default()
+}
+
+/// [`rk4_states`], or `None` once `deadline` has passed.
+pub fn rk4_states_until(
+    p: &VehicleParams,
+    y0: &State,
+    u: &Control,
+    h: f64,
+    substeps: usize,
+    deadline: Option<Instant>,
+) -> Option<Vec<State>> {
     let dt = h / substeps.max(1) as f64;
-    let mut out = Vec::with_capacity(substeps + 1);
+    let mut out = Vec::with_capacity(substeps.min(MAX_RESERVE) + 1);
     out.push(*y0);
-    for _ in 0..substeps.max(1) {
-        let y = *out.last().expect("non-empty");
-        out.push(rk4_step(p, &y, u, dt));
+    let mut y = *y0;
+    for k in 0..substeps.max(1) {
+        if late_at(k, deadline) {
+            return None;
+        }
+        y = rk4_step(p, &y, u, dt);
+        out.push(y);
     }
-    out
+    Some(out)
 }
 
 /// Propagates one tangent direction (a column of the Jacobian) through an RK4 step whose stage
@@ -384,13 +416,32 @@ const INVARIANT: [usize; 4] = [0, 1, 2, 8];
 /// If `substeps` is zero.
 pub fn rk4_interval(p: &VehicleParams, y0: &State, u: &Control, h: f64, substeps: usize) -> Rollout {
     assert!(substeps > 0, "an interval needs at least one sub-step");
+    match rk4_interval_until(p, y0, u, h, substeps, None) {
+        Some(r) => r,
+        None => unreachable!("no deadline"),
+    }
+}
+
+/// [`rk4_interval`], or `None` once `deadline` has passed (`substeps` zero counts as one).
+pub fn rk4_interval_until(
+    p: &VehicleParams,
+    y0: &State,
+    u: &Control,
+    h: f64,
+    substeps: usize,
+    deadline: Option<Instant>,
+) -> Option<Rollout> {
+    let substeps = substeps.max(1);
     let dt = h / substeps as f64;
-    let mut states = Vec::with_capacity(substeps + 1);
-    let mut jacobians = Vec::with_capacity(substeps + 1);
+    let mut states = Vec::with_capacity(substeps.min(MAX_RESERVE) + 1);
+    let mut jacobians = Vec::with_capacity(substeps.min(MAX_RESERVE) + 1);
     states.push(*y0);
     jacobians.push(Jac::identity());
     let zero_u = [0.0; NU];
-    for _ in 0..substeps {
+    for k in 0..substeps {
+        if late_at(k, deadline) {
+            return None;
+        }
         let y = *states.last().expect("non-empty");
         let jac = *jacobians.last().expect("non-empty");
         let st = Stages::of(p, &y, u, dt);
@@ -420,7 +471,7 @@ pub fn rk4_interval(p: &VehicleParams, y0: &State, u: &Control, h: f64, substeps
         states.push(st.next(dt));
         jacobians.push(next);
     }
-    Rollout { states, jacobians }
+    Some(Rollout { states, jacobians })
 }
 
 #[cfg(test)]

@@ -9,7 +9,8 @@
 use super::{CollisionMode, Contact, TranscriptionSettings};
 use crate::env::geometry::distance_to_segment;
 use crate::env::{dist_beta, Environment, Gather, SegmentClearance, Vec3};
-use crate::model::{hover_control, position, rk4_interval, rk4_states, Control, Jac, State, VehicleParams, NU, NY};
+use crate::model::{hover_control, position, rk4_interval_until, rk4_states_until, Control, Jac, State};
+use crate::model::{late_at, VehicleParams, NU, NY};
 use rayon::prelude::*;
 
 /// Drops near-duplicate rows (see [`TranscriptionSettings::duplicate_cos`] and
@@ -558,6 +559,9 @@ impl Transcription<'_> {
             return class;
         }
         for k0 in (0..chords).step_by(self.chord_group) {
+            if late_at(k0 / self.chord_group.max(1), self.deadline) {
+                break; // the evaluation is reported incomplete
+            }
             let k1 = (k0 + self.chord_group).min(chords);
             let (a, b) = (position(&states[k0]), position(&states[k1]));
             // Every chord of the group lies in the convex hull of its points, all within r of ab.
@@ -618,11 +622,18 @@ impl Transcription<'_> {
     /// builder, the most violated piece of each key, and their rows.
     fn evaluate_interval(&self, x: &[f64], i: usize, derivs: bool, d_req: f64, reach: f64) -> IntervalRows {
         let (yp, u) = (self.state(x, i - 1), self.control(x, i));
-        let (states, jacs) = if derivs {
-            let r = rk4_interval(self.params, &yp, &u, self.h, self.substeps);
-            (r.states, Some(r.jacobians))
+        // The rollout itself stops at the deadline (an interval of millions of sub-steps takes
+        // seconds): the evaluation is then incomplete, its defect unknown.
+        let rolled = if derivs {
+            rk4_interval_until(self.params, &yp, &u, self.h, self.substeps, self.deadline)
+                .map(|r| (r.states, Some(r.jacobians)))
         } else {
-            (rk4_states(self.params, &yp, &u, self.h, self.substeps), None)
+            rk4_states_until(self.params, &yp, &u, self.h, self.substeps, self.deadline).map(|s| (s, None))
+        };
+        let Some((states, jacs)) = rolled else {
+            let (rows, slack) = (Vec::new(), f64::INFINITY);
+            let jac = derivs.then(Jac::identity);
+            return IntervalRows { end: yp, jac, rows, slack, l1: 0.0, max_c: 0.0, incomplete: true };
         };
         let end = *states.last().expect("non-empty");
         let jac = jacs.as_ref().map(|j| *j.last().expect("non-empty"));
@@ -635,6 +646,10 @@ impl Transcription<'_> {
             CollisionMode::Paper => self.paper_pieces(i, &yp, &yi, d_req, reach),
             CollisionMode::Flown => self.flown_pieces(i, &yp, &yi, &states, d_req, reach),
         };
+        if self.deadline.is_some_and(|d| std::time::Instant::now() >= d) {
+            let (rows, slack) = (Vec::new(), f64::INFINITY);
+            return IntervalRows { end, jac, rows, slack, l1: 0.0, max_c: 0.0, incomplete: true };
+        }
         let first = |p: &Piece| p.segment.first(self.substeps);
         pieces
             .sort_unstable_by(|x, y| x.key.cmp(&y.key).then(y.value.total_cmp(&x.value)).then(first(x).cmp(&first(y))));
@@ -680,6 +695,9 @@ impl Transcription<'_> {
         for segment in segments {
             let (a, b) = self.segment_ends(segment, yp, yi, states);
             if let Segment::Chord(k) = segment {
+                if late_at(k, self.deadline) {
+                    break; // the evaluation is reported incomplete
+                }
                 match class[k] {
                     Chords::Clear => continue,
                     Chords::Far(id) => {

@@ -7,11 +7,18 @@
 //! thrust's excess over m g (z), k is g or 1/m and τ is τ_att or τ_thr. Its RK4 map is exactly
 //! linear in the interval's start state and command.
 
-use crate::model::VehicleParams;
+use crate::model::{late_at, VehicleParams};
+use std::time::Instant;
 
 /// Per axis (x, y, z) the linear model's maps from an interval's start to each of the sub-steps
-/// `at`, by RK4 steps of `dt`.
-pub(super) fn axis_maps(p: &VehicleParams, dt: f64, at: &[usize]) -> Vec<Vec<AxisMap>> {
+/// `at`, by RK4 steps of `dt`; `None` once `deadline` has passed (an interval can have millions
+/// of sub-steps).
+pub(super) fn axis_maps(
+    p: &VehicleParams,
+    dt: f64,
+    at: &[usize],
+    deadline: Option<Instant>,
+) -> Option<Vec<Vec<AxisMap>>> {
     (0..3)
         .map(|axis| {
             let lin = if axis < 2 {
@@ -19,7 +26,7 @@ pub(super) fn axis_maps(p: &VehicleParams, dt: f64, at: &[usize]) -> Vec<Vec<Axi
             } else {
                 AxisModel { k: 1.0 / p.mass, tau: p.tau_thr, damping: p.drag / p.mass }
             };
-            lin.maps(dt, at)
+            lin.maps_until(dt, at, deadline)
         })
         .collect()
 }
@@ -55,12 +62,21 @@ impl AxisModel {
 
     /// The maps from an interval's start to each of the sub-steps `at` (ascending), by RK4
     /// steps of `dt` applied to the unit start states and to the unit command.
+    #[cfg(test)]
     pub(super) fn maps(&self, dt: f64, at: &[usize]) -> Vec<AxisMap> {
+        self.maps_until(dt, at, None).unwrap_or_default()
+    }
+
+    /// [`maps`](Self::maps), or `None` once `deadline` has passed.
+    pub(super) fn maps_until(&self, dt: f64, at: &[usize], deadline: Option<Instant>) -> Option<Vec<AxisMap>> {
         let mut cols = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [0.0; 3]];
         let mut out = Vec::with_capacity(at.len());
         let mut step = 0;
         for &k in at {
             while step < k {
+                if late_at(step, deadline) {
+                    return None;
+                }
                 for (c, col) in cols.iter_mut().enumerate() {
                     *col = self.rk4(col, if c == 3 { 1.0 } else { 0.0 }, dt);
                 }
@@ -68,7 +84,7 @@ impl AxisModel {
             }
             out.push((std::array::from_fn(|r| std::array::from_fn(|c| cols[c][r])), cols[3]));
         }
-        out
+        Some(out)
     }
 }
 

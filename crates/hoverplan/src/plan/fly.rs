@@ -7,7 +7,8 @@
 use super::guess::arc_length_guess;
 use super::problem::Problem;
 use crate::env::Vec3;
-use crate::model::{hover_control, hover_state, position, rk4_states, speed, Control, State, VehicleParams};
+use crate::model::VehicleParams;
+use crate::model::{hover_control, hover_state, position, rk4_states, rk4_states_until, speed, Control, State};
 use crate::nlp::{solve, SolveOptions, SolverStatus, SqpState};
 use crate::polyline::{nearest_arc_length, path_length, point_at_arc_length, sub_path};
 use crate::scenario::Scenario;
@@ -333,6 +334,7 @@ fn replan(
 ) -> (Result<Vec<Control>, String>, usize, Option<SqpState>) {
     let set = &scenario.settings;
     let p = &set.vehicle;
+    let deadline = super::pipeline::deadline_after(Instant::now(), budget);
     // Warm start: the held commands, then hover; states by rollout from y (so the defects start
     // at zero), the last knot the sub-goal hover. Without a held plan: the paper's guess.
     let (controls, mut states) = if held.is_empty() {
@@ -343,13 +345,15 @@ fn replan(
         let mut states = vec![*y];
         for u in &controls {
             let last = *states.last().expect("non-empty");
-            states.push(*rk4_states(p, &last, u, h, substeps).last().expect("non-empty"));
+            let Some(rolled) = rk4_states_until(p, &last, u, h, substeps, deadline) else {
+                return (Err("timeout".into()), 0, None);
+            };
+            states.push(*rolled.last().expect("non-empty"));
         }
         (controls, states)
     };
     states[0] = *y;
     let (tr, x0) = Problem::new(set, &scenario.env).horizon(n, h, *y, *yf).build_from(refined, &controls, states);
-    let deadline = super::pipeline::deadline_after(Instant::now(), budget);
     let mut solver = set.solver.clone();
     solver.penalty = opt.replan_penalty.unwrap_or(solver.penalty);
     if rescue && set.solver.fallback_penalty > 0.0 {
@@ -369,6 +373,8 @@ fn replan(
         return (Err(format!("{:?}", rep.status).to_lowercase()), rep.iterations, last);
     }
     let controls: Vec<Control> = (1..=n).map(|i| tr.control(&rep.x, i)).collect();
+    // The verification runs whole, after the budget: a solve cut short by it counts only if its
+    // commands verify (its size is in the CLI's memory budget, `budget::rollout`).
     let (rv, rollout) = verify::verify(&scenario.env, p, y, &controls, h, [yf[0], yf[1], yf[2]], set.d_min);
     let end = rollout.last().expect("non-empty");
     // (`verify` also checks that the hover commands held after the end, while replans fail,

@@ -7,6 +7,7 @@ use crate::env::Vec3;
 use crate::model::{hover_control, hover_state, Control, State, VehicleParams};
 use crate::nlp::transcription::W;
 use crate::polyline::{path_length, point_at_arc_length};
+use std::time::Instant;
 
 /// N hover controls and N + 1 hover knots at arc-length fractions j / N of `path`.
 pub fn arc_length_guess(p: &VehicleParams, path: &[Vec3], n: usize) -> (Vec<Control>, Vec<State>) {
@@ -104,6 +105,23 @@ pub fn tracking_guess_in(
     y0: &State,
     clear: Option<Clearance<'_>>,
 ) -> (Vec<Control>, Vec<State>) {
+    let deadline = clear.as_ref().and_then(|c| c.deadline);
+    tracking_guess_until(p, path, n, tf, substeps, y0, clear, deadline)
+}
+
+/// [`tracking_guess_in`] that gives the paper's guess (made at once) when `deadline` passes
+/// while the linear model's maps are integrated (millions of sub-steps per interval take
+/// seconds); the effort descent keeps `clear`'s own deadline.
+pub(crate) fn tracking_guess_until(
+    p: &VehicleParams,
+    path: &[Vec3],
+    n: usize,
+    tf: f64,
+    substeps: usize,
+    y0: &State,
+    clear: Option<Clearance<'_>>,
+    deadline: Option<Instant>,
+) -> (Vec<Control>, Vec<State>) {
     if n < 3 {
         // Each axis's end state (position, velocity, attitude or thrust) takes three commands.
         return arc_length_guess(p, path, n);
@@ -129,7 +147,9 @@ pub fn tracking_guess_in(
                 .collect()
         })
         .collect();
-    let maps = axis_maps(p, h / substeps as f64, &at);
+    let Some(maps) = axis_maps(p, h / substeps as f64, &at, deadline) else {
+        return arc_length_guess(p, path, n);
+    };
     let s0s: [[f64; 3]; 3] = std::array::from_fn(|axis| {
         let a0 = if axis < 2 { y0[6 + axis] } else { y0[9] - th };
         [y0[axis], y0[3 + axis], a0]
@@ -145,7 +165,9 @@ pub fn tracking_guess_in(
     }
     if let Some(clear) = clear {
         let dat = sample_substeps(substeps, DESCENT_SAMPLES);
-        let dmaps = axis_maps(p, h / substeps as f64, &dat);
+        let Some(dmaps) = axis_maps(p, h / substeps as f64, &dat, deadline) else {
+            return arc_length_guess(p, path, n);
+        };
         let axes: [Axis; 3] = std::array::from_fn(|axis| Axis {
             maps: &dmaps[axis],
             s0: s0s[axis],

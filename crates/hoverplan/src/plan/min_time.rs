@@ -5,9 +5,10 @@
 //! intervals h = tf/N) stays the paper's. The roadmap and refined path do not depend on tf and
 //! are rebuilt identically from the seed at each probe (milliseconds).
 
-use super::pipeline::plan;
+use super::pipeline::{deadline_after, plan};
 use super::report::{Plan, PlanStatus};
 use crate::polyline::path_length;
+use crate::roadmap;
 use crate::scenario::Scenario;
 use serde::Serialize;
 
@@ -82,7 +83,12 @@ fn fastest(prober: &mut Prober, rel_tol: f64) -> (Plan, Scenario) {
     }
     // A rest-to-rest flight of length L at most |a| = g tan(tilt_max) takes at least 2 √(L/a).
     let v = &scenario.settings.vehicle;
-    let length = scenario.find_path(prober.seed).1.map(|r| path_length(&r.refined)).unwrap_or(0.0);
+    // The same roadmap as the probes', within what remains of the time limit (a roadmap of a
+    // million nodes takes seconds to build again).
+    let set = &scenario.settings;
+    let deadline = prober.remaining().and_then(|r| deadline_after(std::time::Instant::now(), r));
+    let (_, path) = roadmap::find_path(&scenario.env, &set.roadmap, &set.path_query(), prober.seed, deadline);
+    let length = path.map(|r| path_length(&r.refined)).unwrap_or(0.0);
     let a_max = v.gravity * v.tilt_max.tan();
     let mut lo = (2.0 * (length / a_max).sqrt()).min(scenario.settings.final_time);
     let mut hi = scenario.settings.final_time;

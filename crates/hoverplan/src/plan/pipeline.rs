@@ -109,6 +109,7 @@ pub(crate) fn solve_path(
     plan.refined = path.refined.clone();
 
     let problem = Problem::new(set, env).guess_deadline(solve_deadline);
+    let verify_deadline = set.time_limit.and_then(|t| deadline_after(t0, t));
     let mut guesses = Guesses::new(made.map(|m| (set.solver.initial_guess, m)));
     let mut report = None;
     let limit = set.time_limit.unwrap_or(f64::INFINITY);
@@ -130,14 +131,26 @@ pub(crate) fn solve_path(
         plan.states = (0..=n).map(|j| tr.state(&rep.x, j)).collect();
         plan.solver = SolverSummary::of(&set.solver, &rep, setup.guess, std::mem::take(&mut plan.solver.attempts));
         let hopeless = attempts::hopeless(&rep, &set.solver);
-        let rv = (!hopeless).then(|| {
+        // Verification stops at the time limit itself (a long flight's 1 ms rollout takes
+        // seconds): the plan is then a timeout, as unverified as any.
+        let verified = (!hopeless).then(|| {
             let t = Instant::now();
-            let (rv, _) = tracing::info_span!("verify")
-                .in_scope(|| verify::verify(env, p, &y0, &plan.controls, h, set.goal, set.d_min));
-            tracing::info!(safe = rv.safe, min_clearance = rv.min_clearance, "verified");
+            let rv = tracing::info_span!("verify").in_scope(|| {
+                verify::verify_until(env, p, &y0, &plan.controls, h, set.goal, set.d_min, verify_deadline)
+            });
             plan.timings.verify += t.elapsed().as_secs_f64();
-            rv
+            rv.map(|(rv, _)| rv)
         });
+        if verified.as_ref().is_some_and(Option::is_none) {
+            plan.status = PlanStatus::Timeout;
+            plan.solver.attempts.push(setup.record(&rep, plan.status));
+            plan.message = Some(format!("time limit of {limit} s reached while verifying the plan"));
+            break;
+        }
+        let rv = verified.flatten();
+        if let Some(rv) = &rv {
+            tracing::info!(safe = rv.safe, min_clearance = rv.min_clearance, "verified");
+        }
         let safe = rv.as_ref().is_some_and(|r| r.safe);
         plan.status = attempts::plan_status(rep.status, safe);
         plan.solver.attempts.push(setup.record(&rep, plan.status));

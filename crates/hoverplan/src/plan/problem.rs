@@ -4,7 +4,7 @@
 //! guess.
 
 use super::descent::Clearance;
-use super::guess::{arc_length_guess, tracking_guess, tracking_guess_in};
+use super::guess::{arc_length_guess, tracking_guess_until};
 use crate::env::{Environment, Vec3};
 use crate::model::{hover_state, position, Control, State};
 use crate::nlp::transcription::{guide_spans, required_distance};
@@ -98,11 +98,13 @@ impl<'a> Problem<'a> {
         let substeps = set.integrator.substeps(h);
         match self.guess {
             InitialGuess::Paper => arc_length_guess(p, refined, n),
-            InitialGuess::Tracking => tracking_guess(p, refined, n, self.tf, substeps, &self.y0),
+            InitialGuess::Tracking => {
+                tracking_guess_until(p, refined, n, self.tf, substeps, &self.y0, None, self.guess_deadline)
+            }
             InitialGuess::Effort => {
                 let d_req = required_distance(set.solver.collision, p, set.d_min, h / substeps as f64);
                 let clear = Clearance { env: self.env, distance: d_req, deadline: self.guess_deadline };
-                tracking_guess_in(p, refined, n, self.tf, substeps, &self.y0, Some(clear))
+                tracking_guess_until(p, refined, n, self.tf, substeps, &self.y0, Some(clear), self.guess_deadline)
             }
         }
     }

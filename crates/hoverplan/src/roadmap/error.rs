@@ -16,8 +16,9 @@ pub enum RoadmapError {
         /// Which side is disconnected.
         why: Disconnected,
     },
-    /// The time limit ran out while densifying, before a pre-path was found.
-    #[error("time limit reached while densifying the roadmap ({nodes} nodes, no path yet)")]
+    /// The time limit ran out in the roadmap stage (building, densifying, searching or
+    /// refining), before a refined path was found.
+    #[error("time limit reached in the roadmap stage ({nodes} nodes, no path yet)")]
     Timeout {
         /// Nodes in the roadmap when time ran out.
         nodes: usize,

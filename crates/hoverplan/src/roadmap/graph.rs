@@ -12,6 +12,7 @@ use rayon::prelude::*;
 use std::collections::BTreeMap;
 use std::num::NonZero;
 use std::sync::atomic::{AtomicU8, Ordering};
+use std::time::Instant;
 
 /// Index of a roadmap node.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
@@ -58,6 +59,7 @@ impl Clone for Roadmap {
             d_min: self.d_min,
             bounds: self.bounds,
             region: self.region,
+            deadline: self.deadline,
             rng: self.rng.clone(),
             draws: self.draws,
         }
@@ -113,6 +115,9 @@ pub struct Roadmap {
     region: Option<Vec3>,
     rng: ChaCha8Rng,
     draws: usize,
+    /// Sampling, connecting and searching stop once this has passed, leaving fewer nodes or
+    /// edges than asked, or no path ([`Disconnected::OutOfTime`]).
+    deadline: Option<Instant>,
 }
 
 /// A roadmap query's answer: the pre-path Q, start first and goal last.
@@ -144,6 +149,8 @@ pub enum Disconnected {
         /// Nodes reachable from the goal.
         goal_reaches: usize,
     },
+    /// The deadline passed before the search (or the roadmap it searched) was done.
+    OutOfTime,
 }
 
 impl std::fmt::Display for Disconnected {
@@ -159,6 +166,7 @@ impl std::fmt::Display for Disconnected {
                 "start and goal lie in different components of the roadmap (the start reaches {start_reaches} nodes, \
                  the goal {goal_reaches})"
             ),
+            Disconnected::OutOfTime => f.write_str("the time limit ran out before the search was done"),
         }
     }
 }
@@ -182,6 +190,22 @@ impl Roadmap {
         settings: &RoadmapSettings,
         seed: u64,
     ) -> Self {
+        Self::build_until(env, bounds, region, d_min, nodes, settings, seed, None)
+    }
+
+    /// [`build`](Self::build) that stops sampling and connecting once `deadline` has passed
+    /// (the roadmap then has fewer nodes or edges; see [`Roadmap::out_of_time`]), and keeps
+    /// `deadline` for its densification and queries.
+    pub fn build_until(
+        env: &Environment,
+        bounds: ([f64; 3], [f64; 3]),
+        region: Option<Vec3>,
+        d_min: f64,
+        nodes: usize,
+        settings: &RoadmapSettings,
+        seed: u64,
+        deadline: Option<Instant>,
+    ) -> Self {
         let mut map = Roadmap {
             nodes: Vec::new(),
             tree: None,
@@ -193,9 +217,25 @@ impl Roadmap {
             region: region.filter(|_| settings.same_region_only),
             rng: ChaCha8Rng::seed_from_u64(seed),
             draws: 0,
+            deadline,
         };
         map.add_nodes(env, nodes);
         map
+    }
+
+    /// Sets the deadline of further densification and queries (see [`Roadmap::build_until`]).
+    pub fn set_deadline(&mut self, deadline: Option<Instant>) {
+        self.deadline = deadline;
+    }
+
+    /// The deadline of its densification and queries.
+    pub fn deadline(&self) -> Option<Instant> {
+        self.deadline
+    }
+
+    /// Has the roadmap's deadline passed?
+    pub fn out_of_time(&self) -> bool {
+        self.deadline.is_some_and(|d| Instant::now() >= d)
     }
 
     /// Adds up to `count` sampled nodes and reconnects the graph (statuses of surviving edges are
@@ -212,6 +252,7 @@ impl Roadmap {
             count,
             budget,
             &mut self.rng,
+            self.deadline,
         );
         self.draws += draws;
         let added = pts.len();
@@ -252,15 +293,20 @@ impl Roadmap {
         let pts: Vec<[f64; 3]> = self.nodes.iter().map(|p| p.to_array()).collect();
         self.tree = ImmutableKdTree::new_from_slice(&pts).ok();
         if let Some(tree) = &self.tree {
-            let lists: Vec<Vec<(u32, f64)>> = (0..self.nodes.len())
-                .into_par_iter()
-                .map(|i| self.nearest(tree, self.nodes[i], Some(i as u32)))
-                .collect();
-            for (i, list) in lists.into_iter().enumerate() {
-                for (j, d) in list {
-                    let key = ((i as u32).min(j), (i as u32).max(j));
-                    if key.0 != key.1 {
-                        pairs.insert(key, d);
+            // In chunks, so that a deadline stops a large roadmap's connection part-way (the
+            // graph is then missing edges, and the query reports [`Disconnected::OutOfTime`]).
+            for chunk in (0..self.nodes.len()).collect::<Vec<_>>().chunks(CONNECT_CHUNK) {
+                if self.out_of_time() {
+                    break;
+                }
+                let lists: Vec<Vec<(u32, f64)>> =
+                    chunk.par_iter().map(|&i| self.nearest(tree, self.nodes[i], Some(i as u32))).collect();
+                for (&i, list) in chunk.iter().zip(lists) {
+                    for (j, d) in list {
+                        let key = ((i as u32).min(j), (i as u32).max(j));
+                        if key.0 != key.1 {
+                            pairs.insert(key, d);
+                        }
                     }
                 }
             }
@@ -271,9 +317,14 @@ impl Roadmap {
             .collect();
         if self.settings.edges == EdgeChecking::Eager {
             let (nodes, d_min) = (&self.nodes, self.d_min);
-            self.edges.par_iter().for_each(|e| {
-                e.check(env, nodes[e.a.0 as usize], nodes[e.b.0 as usize], d_min);
-            });
+            for chunk in self.edges.chunks(CONNECT_CHUNK) {
+                if self.out_of_time() {
+                    break;
+                }
+                chunk.par_iter().for_each(|e| {
+                    e.check(env, nodes[e.a.0 as usize], nodes[e.b.0 as usize], d_min);
+                });
+            }
         }
         self.adjacency = vec![Vec::new(); self.nodes.len()];
         for (k, e) in self.edges.iter().enumerate() {
@@ -374,7 +425,13 @@ impl Roadmap {
             }
         };
         loop {
+            if self.out_of_time() {
+                return Err(Disconnected::OutOfTime);
+            }
             let Some((path, length)) = astar(&point, n + 2, s, g, &neighbours) else {
+                if self.out_of_time() {
+                    return Err(Disconnected::OutOfTime);
+                }
                 return Err(self.diagnose(env, &query_edges, &point, s, g, &neighbours));
             };
             // Check the path's unchecked edges (in parallel); repeat if any is blocked.
@@ -447,6 +504,9 @@ impl Roadmap {
         }
     }
 }
+
+/// Nodes (or edges) connected (or checked) between two looks at the deadline.
+const CONNECT_CHUNK: usize = 1 << 14;
 
 /// Marks an edge index as one of the query's own edges rather than the roadmap's.
 const QUERY_TAG: u32 = 1 << 31;

@@ -25,5 +25,5 @@ mod settings;
 pub use error::RoadmapError;
 pub use graph::{Disconnected, Edge, EdgeStatus, NodeId, PrePath, Roadmap};
 pub use query::{build_roadmap, find_path, query_climbing, query_densifying, query_shared, PathQuery, PathResult};
-pub use refine::{refine, subdivide};
+pub use refine::{refine, refine_until, subdivide};
 pub use settings::{EdgeChecking, RoadmapSettings};

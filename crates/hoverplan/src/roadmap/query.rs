@@ -6,7 +6,7 @@
 
 use super::error::RoadmapError;
 use super::graph::{Disconnected, PrePath, Roadmap};
-use super::refine::refine;
+use super::refine::refine_until;
 use super::settings::RoadmapSettings;
 use crate::env::{Environment, Vec3};
 use std::time::Instant;
@@ -57,7 +57,7 @@ pub fn find_path(
     deadline: Option<Instant>,
 ) -> (Roadmap, Result<PathResult, RoadmapError>) {
     let t0 = Instant::now();
-    let mut map = build_roadmap(env, set, q, seed);
+    let mut map = Roadmap::build_until(env, q.bounds, Some(q.start), q.d_min, q.nodes, set, seed, deadline);
     let mut build_s = t0.elapsed().as_secs_f64();
     let result = query_densifying(env, set, q, &mut map, &mut build_s, deadline);
     (map, result)
@@ -82,6 +82,7 @@ pub fn query_densifying(
     if let Some(e) = separated(env, set, q, map) {
         return Err(e);
     }
+    map.set_deadline(deadline);
     let mut query_s = 0.0;
     let mut rounds = 0;
     loop {
@@ -89,9 +90,12 @@ pub fn query_densifying(
         let found = map.query(env, q.start, q.goal);
         query_s += t.elapsed().as_secs_f64();
         match found {
-            Ok(prepath) => return Ok(refined_result(env, set, q, prepath, *build_s, query_s, rounds)),
+            Ok(prepath) => {
+                return refined_result(env, set, q, prepath, *build_s, query_s, rounds, deadline)
+                    .ok_or(RoadmapError::Timeout { nodes: map.nodes().len() })
+            }
             Err(why) => {
-                if deadline.is_some_and(|d| Instant::now() >= d) {
+                if why == Disconnected::OutOfTime || map.out_of_time() {
                     return Err(RoadmapError::Timeout { nodes: map.nodes().len() });
                 }
                 let t = Instant::now();
@@ -128,7 +132,8 @@ pub fn query_shared(
     let first = map.query(env, q.start, q.goal);
     let query_s = t.elapsed().as_secs_f64();
     match first {
-        Ok(prepath) => Ok(refined_result(env, set, q, prepath, 0.0, query_s, 0)),
+        Ok(prepath) => refined_result(env, set, q, prepath, 0.0, query_s, 0, deadline)
+            .ok_or(RoadmapError::Timeout { nodes: map.nodes().len() }),
         Err(_) => query_densifying(env, set, q, &mut map.clone(), &mut 0.0, deadline),
     }
 }
@@ -144,7 +149,7 @@ pub fn query_climbing(
 ) -> Option<PathResult> {
     let t = Instant::now();
     let prepath = map.query_climbing(env, q.start, q.goal, climb).ok()?;
-    Some(refined_result(env, set, q, prepath, 0.0, t.elapsed().as_secs_f64(), 0))
+    refined_result(env, set, q, prepath, 0.0, t.elapsed().as_secs_f64(), 0, map.deadline())
 }
 
 /// The no-path error when `same_region_only` and a closed mesh separates start from goal.
@@ -156,7 +161,8 @@ fn separated(env: &Environment, set: &RoadmapSettings, q: &PathQuery, map: &Road
     })
 }
 
-/// Algorithm 1 on a found pre-path, with the stage's timings so far.
+/// Algorithm 1 on a found pre-path, with the stage's timings so far; `None` when `deadline`
+/// passed first.
 fn refined_result(
     env: &Environment,
     set: &RoadmapSettings,
@@ -165,8 +171,9 @@ fn refined_result(
     build_s: f64,
     query_s: f64,
     densify_rounds: usize,
-) -> PathResult {
+    deadline: Option<Instant>,
+) -> Option<PathResult> {
     let t = Instant::now();
-    let refined = refine(env, &prepath.points, q.d_min, set.d_incr(q.d_min));
-    PathResult { prepath, refined, build_s, query_s, refine_s: t.elapsed().as_secs_f64(), densify_rounds }
+    let refined = refine_until(env, &prepath.points, q.d_min, set.d_incr(q.d_min), deadline)?;
+    Some(PathResult { prepath, refined, build_s, query_s, refine_s: t.elapsed().as_secs_f64(), densify_rounds })
 }

@@ -7,6 +7,10 @@ use kiddo::{ImmutableKdTree, SquaredEuclidean};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
+use std::time::Instant;
+
+/// Candidates checked between two looks at the deadline.
+const CHECK_CHUNK: usize = 1 << 12;
 
 /// When `region` is given (the start) and the mesh is closed, candidates on the other side of the
 /// surface are rejected too: no collision-free path could ever reach them. The test runs
@@ -16,7 +20,8 @@ use rayon::prelude::*;
 /// Draws candidates until `wanted` free points are accepted or `max_draws` are spent; returns the
 /// accepted points and the number of draws. Candidates are drawn sequentially in batches that
 /// grow with the accepted set (so the stream and the result are the same for any thread count)
-/// and checked in parallel.
+/// and checked in parallel. No batch starts (and a batch's checks stop part-way) once
+/// `deadline` has passed: fewer points are returned.
 pub(crate) fn sample_free(
     env: &Environment,
     lo: [f64; 3],
@@ -27,11 +32,13 @@ pub(crate) fn sample_free(
     wanted: usize,
     max_draws: usize,
     rng: &mut ChaCha8Rng,
+    deadline: Option<Instant>,
 ) -> (Vec<Vec3>, usize) {
+    let late = || deadline.is_some_and(|d| Instant::now() >= d);
     let region = region.filter(|_| env.stats().closed);
     let mut accepted: Vec<Vec3> = Vec::with_capacity(wanted);
     let mut draws = 0;
-    while accepted.len() < wanted && draws < max_draws {
+    while accepted.len() < wanted && draws < max_draws && !late() {
         let batch = (wanted - accepted.len()).min(16 + known.len() + accepted.len()).min(max_draws - draws);
         let candidates: Vec<Vec3> = (0..batch)
             .map(|_| {
@@ -52,16 +59,21 @@ pub(crate) fn sample_free(
             None => Vec::new(),
         };
         let tree = (!refs.is_empty()).then(|| ImmutableKdTree::<f64, 3>::new_from_slice(&refs).ok()).flatten();
-        let free: Vec<bool> = candidates
-            .par_iter()
-            .map(|p| {
-                env.point_is_clear(*p, d_min)
-                    && tree.as_ref().is_none_or(|t| {
-                        let nearest = t.query(&p.to_array()).nearest_one::<SquaredEuclidean<f64>>().execute();
-                        env.same_region(Vec3::from(refs[nearest.item as usize]), *p)
-                    })
-            })
-            .collect();
+        let check = |p: &Vec3| {
+            env.point_is_clear(*p, d_min)
+                && tree.as_ref().is_none_or(|t| {
+                    let nearest = t.query(&p.to_array()).nearest_one::<SquaredEuclidean<f64>>().execute();
+                    env.same_region(Vec3::from(refs[nearest.item as usize]), *p)
+                })
+        };
+        let mut free: Vec<bool> = Vec::with_capacity(candidates.len());
+        for chunk in candidates.chunks(CHECK_CHUNK) {
+            if late() {
+                // Out of time: this batch's unchecked candidates are not accepted.
+                break;
+            }
+            free.extend(chunk.par_iter().map(check).collect::<Vec<bool>>());
+        }
         for (p, ok) in candidates.into_iter().zip(free) {
             if ok && accepted.len() < wanted {
                 accepted.push(p);

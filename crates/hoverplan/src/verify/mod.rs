@@ -9,8 +9,9 @@ mod plan_file;
 pub use plan_file::{PlanFile, PlanFileError, PlanRoadmap, PlanScenario, STATE_TOLERANCE, TIME_TOLERANCE};
 
 use crate::env::{Environment, Vec3};
-use crate::model::{position, rk4_step, speed, Control, State, VehicleParams};
+use crate::model::{late_at, position, rk4_step, speed, Control, State, VehicleParams};
 use serde::Serialize;
+use std::time::Instant;
 
 pub(crate) use hold::hover_tolerances;
 pub use hold::{hold_drift, hold_keeps_clear};
@@ -53,17 +54,33 @@ pub struct VerifyReport {
 /// Re-simulates piecewise-constant controls (each held for `h` seconds) from `y0` with 1 ms RK4
 /// steps; returns the states at every millisecond, `y0` first.
 pub fn dense_rollout(p: &VehicleParams, y0: &State, controls: &[Control], h: f64) -> Vec<State> {
+    // Never `None` without a deadline.
+    dense_rollout_until(p, y0, controls, h, None).unwrap_or_default()
+}
+
+/// [`dense_rollout`], or `None` once `deadline` has passed.
+pub fn dense_rollout_until(
+    p: &VehicleParams,
+    y0: &State,
+    controls: &[Control],
+    h: f64,
+    deadline: Option<Instant>,
+) -> Option<Vec<State>> {
     let steps = (h / VERIFY_DT).round().max(1.0) as usize;
     let dt = h / steps as f64;
     let mut out = Vec::with_capacity(controls.len() * steps + 1);
     out.push(*y0);
+    let mut y = *y0;
     for u in controls {
-        for _ in 0..steps {
-            let y = *out.last().expect("non-empty");
-            out.push(rk4_step(p, &y, u, dt));
+        for k in 0..steps {
+            if late_at(k, deadline) {
+                return None;
+            }
+            y = rk4_step(p, &y, u, dt);
+            out.push(y);
         }
     }
-    out
+    Some(out)
 }
 
 /// Segments per chunk of the verifier's screen.
@@ -78,16 +95,30 @@ const CHUNK: usize = 64;
 /// best distance so far plus its deviation cannot hold the minimum and is skipped with one
 /// bounded query; only the others are checked segment by segment.
 pub fn polyline_clearance(env: &Environment, pts: &[Vec3]) -> (f64, usize) {
+    // Never `None` without a deadline.
+    polyline_clearance_until(env, pts, None).unwrap_or((f64::NAN, 0))
+}
+
+/// [`polyline_clearance`], or `None` once `deadline` has passed.
+pub fn polyline_clearance_until(env: &Environment, pts: &[Vec3], deadline: Option<Instant>) -> Option<(f64, usize)> {
     if pts.len() < 2 {
-        return (pts.first().map(|p| env.point_clearance(*p)).unwrap_or(f64::INFINITY), 0);
+        return Some((pts.first().map(|p| env.point_clearance(*p)).unwrap_or(f64::INFINITY), 0));
     }
     let segs = pts.len() - 1;
     // Chunks by increasing clearance of their first point; that clearance bounds the answer.
-    let mut chunks: Vec<(f64, usize, usize)> =
-        (0..segs).step_by(CHUNK).map(|a| (env.point_clearance(pts[a]), a, (a + CHUNK).min(segs))).collect();
+    let mut chunks: Vec<(f64, usize, usize)> = Vec::with_capacity(segs.div_ceil(CHUNK));
+    for a in (0..segs).step_by(CHUNK) {
+        if late_at(a / CHUNK, deadline) {
+            return None;
+        }
+        chunks.push((env.point_clearance(pts[a]), a, (a + CHUNK).min(segs)));
+    }
     chunks.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
     let mut best = (chunks[0].0, chunks[0].1);
-    for &(_, a, b) in &chunks {
+    for (j, &(_, a, b)) in chunks.iter().enumerate() {
+        if late_at(j, deadline) {
+            return None;
+        }
         let dev = pts[a + 1..b]
             .iter()
             .map(|p| crate::env::geometry::distance_to_segment(*p, pts[a], pts[b]))
@@ -104,7 +135,7 @@ pub fn polyline_clearance(env: &Environment, pts: &[Vec3]) -> (f64, usize) {
             }
         }
     }
-    best
+    Some(best)
 }
 
 /// Verifies controls held for `h` seconds each from `y0`, against `goal` and `d_min`.
@@ -117,10 +148,28 @@ pub fn verify(
     goal: [f64; 3],
     d_min: f64,
 ) -> (VerifyReport, Vec<State>) {
-    let states = dense_rollout(p, y0, controls, h);
+    match verify_until(env, p, y0, controls, h, goal, d_min, None) {
+        Some(r) => r,
+        None => unreachable!("no deadline"),
+    }
+}
+
+/// [`verify`], or `None` once `deadline` has passed (the rollout of a long flight and its
+/// clearance take seconds).
+pub fn verify_until(
+    env: &Environment,
+    p: &VehicleParams,
+    y0: &State,
+    controls: &[Control],
+    h: f64,
+    goal: [f64; 3],
+    d_min: f64,
+    deadline: Option<Instant>,
+) -> Option<(VerifyReport, Vec<State>)> {
+    let states = dense_rollout_until(p, y0, controls, h, deadline)?;
     let steps = (states.len() - 1) / controls.len().max(1);
     let pts: Vec<Vec3> = states.iter().map(position).collect();
-    let (min_clearance, k) = polyline_clearance(env, &pts);
+    let (min_clearance, k) = polyline_clearance_until(env, &pts, deadline)?;
     let dt = h / steps.max(1) as f64;
     let (slo, shi) = p.state_bounds();
     let (ulo, uhi) = p.control_bounds();
@@ -169,7 +218,7 @@ pub fn verify(
         hold_clear,
         safe,
     };
-    (report, states)
+    Some((report, states))
 }
 
 #[cfg(test)]

@@ -141,3 +141,111 @@ fn a_plan_whose_held_hover_would_drift_into_the_mesh_is_refused() {
     assert!(f.reached, "{:?}", f.message);
     assert!(rep.safe, "{rep:?}");
 }
+
+/// Runs `f` on its own thread and waits for it at most 10 s (a generous bound: the point is
+/// that it returns at all, not how fast).
+fn returns<T: Send + 'static>(what: &str, f: impl FnOnce() -> T + Send + 'static) -> T {
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let _ = tx.send(f());
+    });
+    rx.recv_timeout(std::time::Duration::from_secs(10)).unwrap_or_else(|_| panic!("{what}: no answer within 10 s"))
+}
+
+/// SIMPLE with `edit` applied to its settings and a time limit of 50 ms (the settings are set
+/// directly, past the memory budget's check: these are the long runs the deadline must stop).
+fn simple_with(edit: impl FnOnce(&mut hoverplan::ScenarioSettings)) -> Scenario {
+    let mut s = Scenario::resolve("simple").unwrap();
+    s.settings.time_limit = Some(0.05);
+    edit(&mut s.settings);
+    s
+}
+
+fn assert_timeout(what: &str, s: Scenario) {
+    let p = returns(what, move || plan(&s, 1));
+    assert_eq!(p.status, PlanStatus::Timeout, "{what}: {:?}", p.message);
+    assert!(p.controls.is_empty(), "{what}: an unverified plan was handed out");
+}
+
+/// An interval of two million RK4 sub-steps (tf = 10⁶ s): the NLP's first evaluation (with
+/// sensitivities) took 8 s, the deadline was looked at only after it.
+#[test]
+fn a_million_substep_interval_stops_at_the_deadline_in_the_nlp() {
+    use hoverplan::nlp::InitialGuess;
+    for guess in [InitialGuess::Paper, InitialGuess::Tracking, InitialGuess::Effort] {
+        assert_timeout(
+            &format!("{guess:?}"),
+            simple_with(|s| {
+                s.final_time = 1e6;
+                s.solver.initial_guess = guess;
+            }),
+        );
+    }
+}
+
+/// 10⁸ sub-steps per interval (tf = 10⁴ s, max_step 10 µs): the tracking guess's linear maps
+/// alone took half a minute.
+#[test]
+fn the_tracking_guess_stops_at_the_deadline() {
+    use hoverplan::nlp::InitialGuess;
+    assert_timeout(
+        "tracking",
+        simple_with(|s| {
+            s.final_time = 1e4;
+            s.integrator.max_step = 1e-5;
+            s.solver.initial_guess = InitialGuess::Tracking;
+        }),
+    );
+}
+
+/// A million roadmap nodes took 38 s to sample and connect, whatever the time limit.
+#[test]
+fn a_million_node_roadmap_stops_at_the_deadline() {
+    assert_timeout("prm_nodes 1e6", simple_with(|s| s.prm_nodes = 1_000_000));
+}
+
+/// Algorithm 1 over a pre-path subdivided every micrometre (16 million points, each step a
+/// line-of-sight query).
+#[test]
+fn the_refinement_stops_at_the_deadline() {
+    assert_timeout("d_incr 1e-6", simple_with(|s| s.roadmap.d_incr = Some(1e-6)));
+}
+
+/// A solve that stops at its iteration limit is verified; a 50 000 s flight's 1 ms rollout
+/// (5·10⁷ steps) took seconds past the time limit.
+#[test]
+fn the_verification_stops_at_the_time_limit() {
+    assert_timeout(
+        "tf 5e4",
+        simple_with(|s| {
+            s.final_time = 5e4;
+            s.integrator.max_step = 1e3;
+            s.solver.max_iterations = 1;
+        }),
+    );
+}
+
+/// min-time's search built the roadmap once more without the deadline.
+#[test]
+fn min_time_stops_at_its_time_limit() {
+    let s = simple_with(|s| s.final_time = 1e6);
+    let (p, _, _) = returns("min-time", move || hoverplan::plan::min_time(&s, 1, 0.02));
+    assert_eq!(p.status, PlanStatus::Timeout, "{:?}", p.message);
+    let s = simple_with(|s| s.prm_nodes = 1_000_000);
+    let (p, _, _) = returns("min-time, 1e6 nodes", move || hoverplan::plan::min_time(&s, 1, 0.02));
+    assert_eq!(p.status, PlanStatus::Timeout, "{:?}", p.message);
+}
+
+/// A flight whose intervals have ten million sub-steps each: every replan's first evaluation
+/// ran for minutes past its 50 ms budget; now each stops there, ten fail at the start hover and
+/// the flight ends.
+#[test]
+fn a_flight_of_huge_intervals_stops_each_replan_at_its_budget() {
+    use hoverplan::plan::{fly, FlyOptions};
+    let mut s = Scenario::resolve("simple").unwrap();
+    s.settings.integrator.max_step = 1e-5;
+    let opt = FlyOptions { interval: 100.0, replan_budget: 0.05, budget_iterations: None, ..FlyOptions::default() };
+    let f = returns("fly", move || fly(&s, 1, &opt));
+    assert!(!f.reached);
+    assert!(f.replans.iter().all(|r| r.status != "accepted"), "{:?}", f.replans);
+}
