@@ -448,3 +448,31 @@ fn the_sweep_draws_every_kind_of_value_and_edits_the_field_it_names() {
     let e = set_toml(t, "", "time_limit", "0", &mut rng);
     assert!(e.starts_with("d_min") && e.contains("time_limit = 0\n[roadmap]"), "{e}");
 }
+
+/// Under a 2 GB address-space limit the memory budget is 1 GB, not a quarter of RAM: a 30 000 s
+/// flight, whose 1 ms verification rollout alone takes 2.4 GB, is refused (exit 2, naming the
+/// budget) instead of aborting on a failed allocation.
+#[test]
+fn an_address_space_limit_lowers_the_memory_budget() {
+    if !have_prlimit() {
+        eprintln!("SKIPPED: prlimit (util-linux) is not installed");
+        return;
+    }
+    let inp = Inputs::new();
+    let mut rng = Rng(1);
+    let mut toml = set_toml(&inp.toml, "", "final_time", "30000.0", &mut rng);
+    toml = set_toml(&toml, "integrator", "max_step", "1000.0", &mut rng);
+    toml = set_toml(&toml, "solver", "max_iterations", "1", &mut rng);
+    let path = inp.path("long.toml");
+    std::fs::write(&path, toml).unwrap();
+    let o = Command::new("prlimit")
+        .arg(format!("--as={AS_LIMIT}"))
+        .arg("--")
+        .arg(env!("CARGO_BIN_EXE_hoverplan"))
+        .args(["plan", path.to_str().unwrap()])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("final_time") && err.contains("memory budget of 1.1 GB"), "{err}");
+}
