@@ -7,6 +7,7 @@ use crate::env::Vec3;
 use crate::model::{hover_control, hover_state, Control, State, VehicleParams};
 use crate::nlp::transcription::W;
 use crate::polyline::{path_length, point_at_arc_length};
+use std::time::Instant;
 
 /// N hover controls and N + 1 hover knots at arc-length fractions j / N of `path`.
 pub fn arc_length_guess(p: &VehicleParams, path: &[Vec3], n: usize) -> (Vec<Control>, Vec<State>) {
@@ -82,20 +83,12 @@ fn arc_length_at(t: f64, tf: f64, total: f64, ramp: f64) -> f64 {
 /// far more iterations than the paper's guess (MAZE 47.3 against 26.1): constant 4 s commands
 /// cannot follow a profile that rounds a sharp corner at speed, and forward shooting carried
 /// every miss into the next interval.
-pub fn tracking_guess(
-    p: &VehicleParams,
-    path: &[Vec3],
-    n: usize,
-    tf: f64,
-    substeps: usize,
-    y0: &State,
-) -> (Vec<Control>, Vec<State>) {
-    tracking_guess_in(p, path, n, tf, substeps, y0, None)
-}
-
-/// [`tracking_guess`], its commands then moved by the effort descent (`descent`) clear of
-/// `clear`'s mesh, when given.
-pub fn tracking_guess_in(
+///
+/// Made while `deadline` has not passed: when it passes while the linear model's maps are
+/// integrated (millions of sub-steps per interval take seconds) it gives the paper's guess, made
+/// at once. With `clear`, its commands are then moved by the effort descent (`descent`) clear of
+/// `clear`'s mesh (the descent keeps `clear`'s own deadline).
+pub(crate) fn tracking_guess(
     p: &VehicleParams,
     path: &[Vec3],
     n: usize,
@@ -103,6 +96,7 @@ pub fn tracking_guess_in(
     substeps: usize,
     y0: &State,
     clear: Option<Clearance<'_>>,
+    deadline: Option<Instant>,
 ) -> (Vec<Control>, Vec<State>) {
     if n < 3 {
         // Each axis's end state (position, velocity, attitude or thrust) takes three commands.
@@ -129,7 +123,9 @@ pub fn tracking_guess_in(
                 .collect()
         })
         .collect();
-    let maps = axis_maps(p, h / substeps as f64, &at);
+    let Some(maps) = axis_maps(p, h / substeps as f64, &at, deadline) else {
+        return arc_length_guess(p, path, n);
+    };
     let s0s: [[f64; 3]; 3] = std::array::from_fn(|axis| {
         let a0 = if axis < 2 { y0[6 + axis] } else { y0[9] - th };
         [y0[axis], y0[3 + axis], a0]
@@ -145,7 +141,9 @@ pub fn tracking_guess_in(
     }
     if let Some(clear) = clear {
         let dat = sample_substeps(substeps, DESCENT_SAMPLES);
-        let dmaps = axis_maps(p, h / substeps as f64, &dat);
+        let Some(dmaps) = axis_maps(p, h / substeps as f64, &dat, deadline) else {
+            return arc_length_guess(p, path, n);
+        };
         let axes: [Axis; 3] = std::array::from_fn(|axis| Axis {
             maps: &dmaps[axis],
             s0: s0s[axis],
@@ -307,7 +305,7 @@ mod tests {
         let path = [Vec3::new(1.0, 1.0, 1.0), Vec3::new(9.0, 1.0, 1.0), Vec3::new(9.0, 7.0, 2.0)];
         let (n, tf, substeps) = (10, 40.0, 80);
         let y0 = hover_state(&p, path[0].to_array(), 0.0);
-        let tracking = tracking_guess(&p, &path, n, tf, substeps, &y0);
+        let tracking = tracking_guess(&p, &path, n, tf, substeps, &y0, None, None);
         let paper = arc_length_guess(&p, &path, n);
         let (dt, dp) =
             (worst_defect(&p, &tracking, tf / n as f64, substeps), worst_defect(&p, &paper, tf / n as f64, substeps));
@@ -358,9 +356,13 @@ mod tests {
         let path = [Vec3::new(0.0, 0.0, 1.0), Vec3::new(3.0, 0.0, 1.0)];
         let y0 = hover_state(&p, path[0].to_array(), 0.0);
         for n in 1..=2 {
-            assert_eq!(tracking_guess(&p, &path, n, 8.0, 40, &y0), arc_length_guess(&p, &path, n), "N = {n}");
+            assert_eq!(
+                tracking_guess(&p, &path, n, 8.0, 40, &y0, None, None),
+                arc_length_guess(&p, &path, n),
+                "N = {n}"
+            );
         }
-        let (_, y) = tracking_guess(&p, &path, 3, 12.0, 40, &y0);
+        let (_, y) = tracking_guess(&p, &path, 3, 12.0, 40, &y0, None, None);
         assert!((y[3][0] - 3.0).abs() < 1e-6, "three intervals end at the goal: {:?}", y[3]);
     }
 

@@ -13,6 +13,10 @@ use kiddo::{ImmutableKdTree, SquaredEuclidean};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
+use std::time::Instant;
+
+/// Candidates checked between two looks at the deadline.
+const CHECK_CHUNK: usize = 1 << 12;
 
 /// When `region` is given (the start) and the mesh is closed, candidates on the other side of the
 /// surface are rejected too: no collision-free path could ever reach them. The test runs
@@ -24,7 +28,8 @@ use rayon::prelude::*;
 /// midpoint of a bridge of at most that length in a random direction from a uniform point,
 /// accepted only when both ends are within d_min of the mesh. Candidates are drawn sequentially in batches that
 /// grow with the accepted set (so the stream and the result are the same for any thread count)
-/// and checked in parallel.
+/// and checked in parallel. No batch starts (and a batch's checks stop part-way) once
+/// `deadline` has passed: fewer points are returned.
 pub(crate) fn sample_free(
     env: &Environment,
     lo: [f64; 3],
@@ -36,11 +41,13 @@ pub(crate) fn sample_free(
     max_draws: usize,
     bridge: Option<f64>,
     rng: &mut ChaCha8Rng,
+    deadline: Option<Instant>,
 ) -> (Vec<Vec3>, usize) {
+    let late = || deadline.is_some_and(|d| Instant::now() >= d);
     let region = region.filter(|_| env.stats().closed);
     let mut accepted: Vec<Vec3> = Vec::with_capacity(wanted);
     let mut draws = 0;
-    while accepted.len() < wanted && draws < max_draws {
+    while accepted.len() < wanted && draws < max_draws && !late() {
         let batch = (wanted - accepted.len()).min(16 + known.len() + accepted.len()).min(max_draws - draws);
         let uniform = |rng: &mut ChaCha8Rng| {
             Vec3::new(rng.random_range(lo[0]..=hi[0]), rng.random_range(lo[1]..=hi[1]), rng.random_range(lo[2]..=hi[2]))
@@ -69,17 +76,22 @@ pub(crate) fn sample_free(
         };
         let tree = (!refs.is_empty()).then(|| ImmutableKdTree::<f64, 3>::new_from_slice(&refs).ok()).flatten();
         let inside = |p: &Vec3| (0..3).all(|i| p[i] >= lo[i] && p[i] <= hi[i]);
-        let free: Vec<bool> = candidates
-            .par_iter()
-            .map(|(p, ends)| {
-                ends.is_none_or(|(a, b)| inside(p) && !env.point_is_clear(a, d_min) && !env.point_is_clear(b, d_min))
-                    && env.point_is_clear(*p, d_min)
-                    && tree.as_ref().is_none_or(|t| {
-                        let nearest = t.query(&p.to_array()).nearest_one::<SquaredEuclidean<f64>>().execute();
-                        env.same_region(Vec3::from(refs[nearest.item as usize]), *p)
-                    })
-            })
-            .collect();
+        let check = |(p, ends): &(Vec3, Option<(Vec3, Vec3)>)| {
+            ends.is_none_or(|(a, b)| inside(p) && !env.point_is_clear(a, d_min) && !env.point_is_clear(b, d_min))
+                && env.point_is_clear(*p, d_min)
+                && tree.as_ref().is_none_or(|t| {
+                    let nearest = t.query(&p.to_array()).nearest_one::<SquaredEuclidean<f64>>().execute();
+                    env.same_region(Vec3::from(refs[nearest.item as usize]), *p)
+                })
+        };
+        let mut free: Vec<bool> = Vec::with_capacity(candidates.len());
+        for chunk in candidates.chunks(CHECK_CHUNK) {
+            if late() {
+                // Out of time: this batch's unchecked candidates are not accepted.
+                break;
+            }
+            free.extend(chunk.par_iter().map(check).collect::<Vec<bool>>());
+        }
         for ((p, _), ok) in candidates.into_iter().zip(free) {
             if ok && accepted.len() < wanted {
                 accepted.push(p);
