@@ -409,8 +409,52 @@ fn tangent_step(lin: &[Tangent; 4], h: f64, s: &State, du: &Control) -> State {
 /// throughout, exactly what propagating them would give.
 const INVARIANT: [usize; 4] = [0, 1, 2, 8];
 
+/// [`tangent_step`] of a column whose entries outside `rows` are zero and stay zero through
+/// the step (eq. 1's sparsity): the same operations on the entries in
+/// `rows`, in the same order, so the same numbers, and none on the zeros. The row sets: a
+/// velocity's column moves only its own axis's position and velocity (drag); pitch's (and its
+/// command's) x, z, v_x, v_z and θ; roll's y, z, v_y, v_z and φ; thrust's every position and
+/// velocity and T.
+#[inline(always)]
+fn sparse_tangent_step<const R: usize>(lin: &[Tangent; 4], h: f64, s: &State, du: &Control, rows: [usize; R]) -> State {
+    let step = |y: &State, a: f64, k: &State| -> State {
+        let mut out = [0.0; NY];
+        for &i in &rows {
+            out[i] = y[i] + a * k[i];
+        }
+        out
+    };
+    let d1 = lin[0].apply(s, du);
+    let d2 = lin[1].apply(&step(s, 0.5 * h, &d1), du);
+    let d3 = lin[2].apply(&step(s, 0.5 * h, &d2), du);
+    let d4 = lin[3].apply(&step(s, h, &d3), du);
+    let mut out = [0.0; NY];
+    for &i in &rows {
+        out[i] = s[i] + h / 6.0 * (d1[i] + 2.0 * d2[i] + 2.0 * d3[i] + d4[i]);
+    }
+    out
+}
+
+/// One sub-step of a sensitivity column `j` of ∂y/∂y0 (`Some(j)`, a state eq. 1 reads) or of
+/// ∂y/∂u (`None`, with `du` the unit command), by its row set.
+#[inline(always)]
+fn column_step(lin: &[Tangent; 4], h: f64, col: &State, du: &Control, axis: usize) -> State {
+    match axis {
+        3 => sparse_tangent_step(lin, h, col, du, [0, 3]),
+        4 => sparse_tangent_step(lin, h, col, du, [1, 4]),
+        5 => sparse_tangent_step(lin, h, col, du, [2, 5]),
+        6 => sparse_tangent_step(lin, h, col, du, [0, 2, 3, 5, 6]),
+        7 => sparse_tangent_step(lin, h, col, du, [1, 2, 4, 5, 7]),
+        9 => sparse_tangent_step(lin, h, col, du, [0, 1, 2, 3, 4, 5, 9]),
+        _ => tangent_step(lin, h, col, du),
+    }
+}
+
 /// Integrates one shooting interval of length `h` with `substeps` RK4 sub-steps under the
 /// constant command `u`, returning every sub-step state with its exact Jacobian.
+///
+/// Each column is propagated on the rows eq. 1 lets it reach (see `sparse_tangent_step`): the same
+/// operations on the same numbers as propagating all ten, about half the work.
 ///
 /// # Panics
 /// If `substeps` is zero.
@@ -438,12 +482,14 @@ pub fn rk4_interval_until(
     states.push(*y0);
     jacobians.push(Jac::identity());
     let zero_u = [0.0; NU];
+    // The state each command column drives: u_θ → θ, u_φ → φ, u_T → T.
+    const DRIVES: [usize; NU] = [6, 7, 9];
     for k in 0..substeps {
         if late_at(k, deadline) {
             return None;
         }
         let y = *states.last().expect("non-empty");
-        let jac = *jacobians.last().expect("non-empty");
+        let jac = jacobians.last().expect("non-empty");
         let st = Stages::of(p, &y, u, dt);
         let lin = st.tangents(p);
         let mut next = Jac { dy: [[0.0; NY]; NY], du: [[0.0; NU]; NY] };
@@ -454,7 +500,46 @@ pub fn rk4_interval_until(
                 continue;
             }
             let col: State = std::array::from_fn(|i| jac.dy[i][j]);
-            let out = tangent_step(&lin, dt, &col, &zero_u);
+            let out = column_step(&lin, dt, &col, &zero_u, j);
+            for i in 0..NY {
+                next.dy[i][j] = out[i];
+            }
+        }
+        for j in 0..NU {
+            let col: State = std::array::from_fn(|i| jac.du[i][j]);
+            let mut e = [0.0; NU];
+            e[j] = 1.0;
+            let out = column_step(&lin, dt, &col, &e, DRIVES[j]);
+            for i in 0..NY {
+                next.du[i][j] = out[i];
+            }
+        }
+        states.push(st.next(dt));
+        jacobians.push(next);
+    }
+    Some(Rollout { states, jacobians })
+}
+
+/// [`rk4_interval`] propagating every column on all ten rows: the reference its sparse
+/// propagation is checked against, bit for bit.
+#[cfg(test)]
+fn rk4_interval_dense(p: &VehicleParams, y0: &State, u: &Control, h: f64, substeps: usize) -> Rollout {
+    let dt = h / substeps as f64;
+    let mut states = vec![*y0];
+    let mut jacobians = vec![Jac::identity()];
+    for _ in 0..substeps {
+        let y = *states.last().expect("non-empty");
+        let jac = *jacobians.last().expect("non-empty");
+        let st = Stages::of(p, &y, u, dt);
+        let lin = st.tangents(p);
+        let mut next = Jac { dy: [[0.0; NY]; NY], du: [[0.0; NU]; NY] };
+        for j in 0..NY {
+            if INVARIANT.contains(&j) {
+                next.dy[j][j] = 1.0;
+                continue;
+            }
+            let col: State = std::array::from_fn(|i| jac.dy[i][j]);
+            let out = tangent_step(&lin, dt, &col, &[0.0; NU]);
             for i in 0..NY {
                 next.dy[i][j] = out[i];
             }
@@ -471,7 +556,7 @@ pub fn rk4_interval_until(
         states.push(st.next(dt));
         jacobians.push(next);
     }
-    Some(Rollout { states, jacobians })
+    Rollout { states, jacobians }
 }
 
 #[cfg(test)]
@@ -535,6 +620,29 @@ mod tests {
             }
         }
         nonzero
+    }
+
+    /// The sparse propagation of [`rk4_interval`] gives the dense one's states and Jacobians bit
+    /// for bit (zeros and their signs included), at random states and commands.
+    #[test]
+    fn the_sparse_sensitivities_are_the_dense_ones_bit_for_bit() {
+        let p = VehicleParams::default();
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        let bits = |r: &Rollout| -> Vec<u64> {
+            let mut v: Vec<u64> = r.states.iter().flatten().map(|x| x.to_bits()).collect();
+            for j in &r.jacobians {
+                v.extend(j.dy.iter().flatten().chain(j.du.iter().flatten()).map(|x| x.to_bits()));
+            }
+            v
+        };
+        for case in 0..200 {
+            let (y0, u) = (random_state(&mut rng, &p), random_control(&mut rng, &p));
+            let substeps = [1, 7, 80][case % 3];
+            let h = rng.random_range(0.1..4.0);
+            let (sparse, dense) =
+                (rk4_interval(&p, &y0, &u, h, substeps), rk4_interval_dense(&p, &y0, &u, h, substeps));
+            assert_eq!(bits(&sparse), bits(&dense), "case {case}");
+        }
     }
 
     #[test]

@@ -504,17 +504,15 @@ impl Transcription<'_> {
         let jacs = jacs.expect("flown rows need the interval's sensitivities");
         let ja = &jacs[ka];
         let jb = kb.map(|kb| &jacs[kb]);
-        let chain = |cols: usize, f: &dyn Fn(&Jac, usize, usize) -> f64| -> Vec<f64> {
-            (0..cols)
-                .map(|c| (0..3).map(|r| ga[r] * f(ja, r, c) + jb.map_or(0.0, |jb| gb[r] * f(jb, r, c))).sum())
-                .collect()
+        // ∂c/∂z_c = Σ_r ga_r ∂p_a,r/∂z_c + gb_r ∂p_b,r/∂z_c, straight into the row.
+        let entry = |c: usize, f: fn(&Jac, usize, usize) -> f64| -> f64 {
+            (0..3).map(|r| ga[r] * f(ja, r, c) + jb.map_or(0.0, |jb| gb[r] * f(jb, r, c))).sum()
         };
         if let Some(col) = self.y_col(i - 1) {
-            let dy = chain(NY, &|j, r, c| j.dy[r][c]);
-            grad.extend(dy.into_iter().enumerate().map(|(c, v)| (col + c, v)));
+            grad.extend((0..NY).map(|c| (col + c, entry(c, |j, r, c| j.dy[r][c]))));
         }
-        let du = chain(NU, &|j, r, c| j.du[r][c]);
-        grad.extend(du.into_iter().enumerate().map(|(c, v)| (self.u_col(i) + c, v)));
+        let uc = self.u_col(i);
+        grad.extend((0..NU).map(|c| (uc + c, entry(c, |j, r, c| j.du[r][c]))));
         if jb.is_none() {
             if let Some(col) = self.y_col(i) {
                 grad.extend((0..3).map(|r| (col + r, gb[r])));
