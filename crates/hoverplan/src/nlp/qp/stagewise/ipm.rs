@@ -22,19 +22,6 @@ fn max_step(v: &[f64], dv: &[f64]) -> f64 {
 }
 
 impl Workspace {
-    /// g_r · v over the row's stage (and the next knot).
-    fn row_dot(&self, r: usize, v: &[f64]) -> f64 {
-        let k = self.row_stage[r];
-        let (nz, off) = (self.nz[k], self.off[k]);
-        let g = &self.row_g[r];
-        let mut a: f64 = (0..nz).map(|l| g[l] * v[off + l]).sum();
-        if self.cross[k] {
-            let next = self.off[k + 1];
-            a += (0..NX).map(|l| g[nz + l] * v[next + l]).sum::<f64>();
-        }
-        a
-    }
-
     /// Solves the reduced system (P + Gᵀ W G) Δx + Aᵀ Δλ = `px`, A Δx = `pl` for (dx, dlam),
     /// the ℓ1 slacks eliminated and recovered.
     fn reduced_solve(&mut self, qp: &StageQp, set: &StagewiseSettings) {

@@ -199,19 +199,25 @@ impl Workspace {
         debug_assert_eq!(o_t + self.nt, o_u);
     }
 
+    /// g_r · v over the row's stage (and the next knot).
+    pub(super) fn row_dot(&self, r: usize, v: &[f64]) -> f64 {
+        let k = self.row_stage[r];
+        let (nz, off) = (self.nz[k], self.off[k]);
+        let g = &self.row_g[r];
+        let mut a: f64 = (0..nz).map(|l| g[l] * v[off + l]).sum();
+        if self.cross[k] {
+            let next = self.off[k + 1];
+            a += (0..NX).map(|l| g[nz + l] * v[next + l]).sum::<f64>();
+        }
+        a
+    }
+
     /// out = G v (v in primal space, out in inequality space).
     pub(super) fn g_times(&self, v: &[f64], out: &mut [f64]) {
         let (o_sp, o_sm, o_t, o_u, o_l, _) = self.segments();
         let (nd, ms) = (self.nd, self.ms);
         for r in 0..self.mc {
-            let k = self.row_stage[r];
-            let (nz, off) = (self.nz[k], self.off[k]);
-            let g = &self.row_g[r];
-            let mut a: f64 = (0..nz).map(|l| g[l] * v[off + l]).sum();
-            if self.cross[k] {
-                let next = self.off[k + 1];
-                a += (0..NX).map(|l| g[nz + l] * v[next + l]).sum::<f64>();
-            }
+            let mut a = self.row_dot(r, v);
             if self.row_t[r] != usize::MAX {
                 a -= v[nd + 2 * ms + self.row_t[r]];
             }
