@@ -145,11 +145,17 @@ fn a_plan_whose_held_hover_would_drift_into_the_mesh_is_refused() {
 /// Runs `f` on its own thread and waits for it at most 10 s (a generous bound: the point is
 /// that it returns at all, not how fast).
 fn returns<T: Send + 'static>(what: &str, f: impl FnOnce() -> T + Send + 'static) -> T {
+    returns_within(10, what, f)
+}
+
+/// [`returns`] with a bound of `seconds`.
+fn returns_within<T: Send + 'static>(seconds: u64, what: &str, f: impl FnOnce() -> T + Send + 'static) -> T {
     let (tx, rx) = std::sync::mpsc::channel();
     std::thread::spawn(move || {
         let _ = tx.send(f());
     });
-    rx.recv_timeout(std::time::Duration::from_secs(10)).unwrap_or_else(|_| panic!("{what}: no answer within 10 s"))
+    rx.recv_timeout(std::time::Duration::from_secs(seconds))
+        .unwrap_or_else(|_| panic!("{what}: no answer within {seconds} s"))
 }
 
 /// SIMPLE with `edit` applied to its settings and a time limit of 50 ms (the settings are set
@@ -241,14 +247,16 @@ fn min_time_stops_at_its_time_limit() {
 
 /// A flight whose intervals have ten million sub-steps each: every replan's first evaluation
 /// ran for minutes past its 50 ms budget; now each stops there, ten fail at the start hover and
-/// the flight ends.
+/// the flight ends. Each failed replan's commands are still verified over a 100 s interval (7 s
+/// in all in a debug build on an idle core), so the bound is 120 s, against the tens of minutes
+/// ten such replans took.
 #[test]
 fn a_flight_of_huge_intervals_stops_each_replan_at_its_budget() {
     use hoverplan::plan::{fly, FlyOptions};
     let mut s = Scenario::resolve("simple").unwrap();
     s.settings.integrator.max_step = 1e-5;
     let opt = FlyOptions { interval: 100.0, replan_budget: 0.05, budget_iterations: None, ..FlyOptions::default() };
-    let f = returns("fly", move || fly(&s, 1, &opt));
+    let f = returns_within(120, "fly", move || fly(&s, 1, &opt));
     assert!(!f.reached);
     assert!(f.replans.iter().all(|r| r.status != "accepted"), "{:?}", f.replans);
 }
