@@ -14,5 +14,5 @@ pub use dynamics::{NU, NY};
 pub use params::{IntegratorSettings, ModelError, VehicleParams};
 pub(crate) use rk4::late_at;
 pub(crate) use rk4::CURVED;
-pub use rk4::{rk4_adjoint, rk4_curvature, rk4_curvature_along, rk4_interval, rk4_interval_until, rk4_states};
-pub use rk4::{rk4_states_until, rk4_step, Jac, Rollout};
+pub use rk4::{rk4_adjoint, rk4_curvature, rk4_curvature_along, rk4_interval, rk4_states, rk4_step, Jac, Rollout};
+pub(crate) use rk4::{rk4_interval_until, rk4_states_until};

@@ -196,7 +196,7 @@ impl Roadmap {
     /// [`build`](Self::build) that stops sampling and connecting once `deadline` has passed
     /// (the roadmap then has fewer nodes or edges; see [`Roadmap::out_of_time`]), and keeps
     /// `deadline` for its densification and queries.
-    pub fn build_until(
+    pub(crate) fn build_until(
         env: &Environment,
         bounds: ([f64; 3], [f64; 3]),
         region: Option<Vec3>,
@@ -224,7 +224,7 @@ impl Roadmap {
     }
 
     /// Sets the deadline of further densification and queries (see [`Roadmap::build_until`]).
-    pub fn set_deadline(&mut self, deadline: Option<Instant>) {
+    pub(crate) fn set_deadline(&mut self, deadline: Option<Instant>) {
         self.deadline = deadline;
     }
 

@@ -26,5 +26,5 @@ pub use error::RoadmapError;
 pub use graph::{Disconnected, Edge, EdgeStatus, NodeId, PrePath, Roadmap};
 pub use query::{build_roadmap, find_path, PathQuery, PathResult};
 pub(crate) use query::{query_climbing, query_shared};
-pub use refine::{refine, refine_until, subdivide};
+pub use refine::{refine, subdivide};
 pub use settings::{EdgeChecking, RoadmapSettings};

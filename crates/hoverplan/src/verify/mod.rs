@@ -59,7 +59,7 @@ pub fn dense_rollout(p: &VehicleParams, y0: &State, controls: &[Control], h: f64
 }
 
 /// [`dense_rollout`], or `None` once `deadline` has passed.
-pub fn dense_rollout_until(
+pub(crate) fn dense_rollout_until(
     p: &VehicleParams,
     y0: &State,
     controls: &[Control],
@@ -100,7 +100,11 @@ pub fn polyline_clearance(env: &Environment, pts: &[Vec3]) -> (f64, usize) {
 }
 
 /// [`polyline_clearance`], or `None` once `deadline` has passed.
-pub fn polyline_clearance_until(env: &Environment, pts: &[Vec3], deadline: Option<Instant>) -> Option<(f64, usize)> {
+pub(crate) fn polyline_clearance_until(
+    env: &Environment,
+    pts: &[Vec3],
+    deadline: Option<Instant>,
+) -> Option<(f64, usize)> {
     if pts.len() < 2 {
         return Some((pts.first().map(|p| env.point_clearance(*p)).unwrap_or(f64::INFINITY), 0));
     }
@@ -156,7 +160,7 @@ pub fn verify(
 
 /// [`verify`], or `None` once `deadline` has passed (the rollout of a long flight and its
 /// clearance take seconds).
-pub fn verify_until(
+pub(crate) fn verify_until(
     env: &Environment,
     p: &VehicleParams,
     y0: &State,
