@@ -13,10 +13,14 @@ use std::path::{Path, PathBuf};
 
 /// Open space: one small triangle 50 m below, N = 3, a 3.4 m hop in 9 s.
 pub(crate) fn tiny() -> Scenario {
-    let soup = TriangleSoup {
+    tiny_with(TriangleSoup {
         vertices: vec![[0.0, 0.0, -50.0], [1.0, 0.0, -50.0], [0.0, 1.0, -50.0]],
         triangles: vec![[0, 1, 2]],
-    };
+    })
+}
+
+/// [`tiny`]'s hop (a 10 m box around the origin, N = 3, 9 s) over the mesh `soup`.
+pub(crate) fn tiny_with(soup: TriangleSoup) -> Scenario {
     let env = Environment::from_soup(&soup, Path::new("tiny")).unwrap();
     let mut settings = builtin::generate("simple").unwrap().0;
     settings.name = Some("tiny".into());

@@ -154,23 +154,11 @@ fn seed_one_plans_with_the_stagewise_qp_match_their_committed_digests() {
 /// segments and points they are), and carries the plan's own start and goal.
 #[test]
 fn plan_json_counts_the_mesh_and_its_degenerate_triangles() {
-    use hoverplan::env::{Environment, TriangleSoup};
-    use std::path::{Path, PathBuf};
-    let soup = TriangleSoup {
+    let s = crate::nlp::tiny_with(hoverplan::env::TriangleSoup {
         vertices: vec![[0.0, 0.0, -50.0], [1.0, 0.0, -50.0], [0.0, 1.0, -50.0], [2.0, 0.0, -50.0]],
         // A proper triangle, a collinear one and a point.
         triangles: vec![[0, 1, 2], [0, 1, 3], [2, 2, 2]],
-    };
-    let env = Environment::from_soup(&soup, Path::new("degenerate")).unwrap();
-    let mut settings = builtin::generate("simple").unwrap().0;
-    settings.bounds_min = [-5.0, -5.0, -5.0];
-    settings.bounds_max = [5.0, 5.0, 5.0];
-    settings.start = [0.0, 0.0, 0.0];
-    settings.goal = [3.0, 1.0, 1.0];
-    settings.horizon_steps = 3;
-    settings.final_time = 9.0;
-    let s =
-        Scenario::from_parts(settings, env, "degenerate".into(), PathBuf::from("degenerate"), "degenerate").unwrap();
+    });
     let p = plan(&s, 1);
     let doc = hoverplan::plan::plan_json(&s, &p, 0.0);
     assert_eq!(doc["mesh_stats"]["triangles"], 3);
