@@ -417,7 +417,14 @@ fn sweep(seed: u64, cases: usize) {
 
 #[test]
 fn random_values_in_every_numeric_field_exit_0_1_or_2_in_time_and_memory() {
-    sweep(22, 40);
+    sweep(22, 20);
+}
+
+/// Twenty more cases from a second seed, in a test of their own so that the two halves run side
+/// by side.
+#[test]
+fn random_values_from_a_second_seed_exit_0_1_or_2_in_time_and_memory() {
+    sweep(23, 20);
 }
 
 /// The large sweep: `HOVERPLAN_LIMITS_CASES` (default 2000) cases from `HOVERPLAN_LIMITS_SEED`.

@@ -80,7 +80,14 @@ fn view_draws_the_scene_in_headless_chromium() {
     let html = std::fs::read_to_string(&page).unwrap();
     assert!(!html.contains("http://") && !html.contains("https://"), "the page must not need the network");
 
-    let (dom, console) = browse(&browser, &dir.path().join("profile-dom"), &page, "--dump-dom");
+    // The DOM dump and the screenshot are two browser runs of several seconds each: side by side.
+    let shot = dir.path().join("shot.png");
+    let shot_mode = format!("--screenshot={}", shot.display());
+    let ((dom, console), (_, shot_console)) = std::thread::scope(|s| {
+        let dump = s.spawn(|| browse(&browser, &dir.path().join("profile-dom"), &page, "--dump-dom"));
+        let screenshot = browse(&browser, &dir.path().join("profile-shot"), &page, &shot_mode);
+        (dump.join().expect("the DOM dump's thread"), screenshot)
+    });
     assert!(console.is_empty(), "console output: {console:#?}");
     assert_eq!(attribute(&dom, "data-errors"), None, "page errors");
     assert_eq!(attribute(&dom, "data-status"), Some("drawn"), "the page's own check of its canvas");
@@ -88,10 +95,7 @@ fn view_draws_the_scene_in_headless_chromium() {
     assert!(drawn > 1280 * 800 / 20, "only {drawn} pixels differ from the background");
     assert!(dom.contains("simple: success"), "the title panel names the scenario and status");
 
-    let shot = dir.path().join("shot.png");
-    let (_, console) =
-        browse(&browser, &dir.path().join("profile-shot"), &page, &format!("--screenshot={}", shot.display()));
-    assert!(console.is_empty(), "console output: {console:#?}");
+    assert!(shot_console.is_empty(), "console output: {shot_console:#?}");
     let decoder = png::Decoder::new(std::fs::File::open(&shot).unwrap());
     let mut reader = decoder.read_info().unwrap();
     let mut buf = vec![0; reader.output_buffer_size()];
