@@ -7,7 +7,7 @@
 
 use super::Environment;
 use parry3d_f64::math::Vector as Vec3;
-use parry3d_f64::query::{PointQuery, Ray, RayCast};
+use parry3d_f64::query::Ray;
 use std::collections::BinaryHeap;
 
 /// The closest pair between a segment and the mesh.
@@ -160,7 +160,7 @@ impl Gathered {
 impl Environment {
     /// Distance from `p` to the nearest triangle.
     pub fn point_clearance(&self, p: Vec3) -> f64 {
-        self.mesh.distance_to_local_point(p, false)
+        self.bvh.distance_to_point(&self.vertices, &self.indices, p)
     }
 
     /// The exact clearance of segment `ab` from triangle `id` alone.
@@ -252,7 +252,7 @@ impl Environment {
     ) -> Vec<(u32, SegmentClearance)> {
         let mut g =
             Gathered { out: Vec::new(), smallest: BinaryHeap::new(), cap_len: q.cap.max(1), best: f64::INFINITY };
-        let hint = hint.filter(|&id| (id as usize) < self.mesh.indices().len());
+        let hint = hint.filter(|&id| (id as usize) < self.indices.len());
         if let Some(id) = hint {
             let c = self.segment_triangle_clearance(a, b, id);
             if c.distance <= q.max_dist {
@@ -311,8 +311,7 @@ impl Environment {
 
     /// Triangle `id`'s corners.
     pub fn triangle(&self, id: u32) -> [Vec3; 3] {
-        let verts = self.mesh.vertices();
-        self.mesh.indices()[id as usize].map(|k| verts[k as usize])
+        self.indices[id as usize].map(|k| self.vertices[k as usize])
     }
 
     /// Visits the triangles whose BVH boxes, inflated by `*bound`, the segment `ab` meets;
@@ -325,14 +324,13 @@ impl Environment {
         mut visit: impl FnMut([Vec3; 3], u32, &mut f64) -> bool,
     ) {
         use parry3d_f64::partitioning::TraversalAction;
-        let verts = self.mesh.vertices();
-        let idx = self.mesh.indices();
+        let verts = &self.vertices;
+        let idx = &self.indices;
         let dir = b - a;
         let inv = Vec3::new(1.0 / dir.x, 1.0 / dir.y, 1.0 / dir.z);
         let len2 = dir.length_squared();
         let inv_len2 = if len2 > f64::MIN_POSITIVE { 1.0 / len2 } else { 0.0 };
-        self.mesh.bvh().traverse(|node| {
-            let bb = node.aabb();
+        self.bvh.traverse(verts, idx, |bb, leaf| {
             if !segment_meets_box(a, dir, inv, bb.mins - Vec3::splat(*bound), bb.maxs + Vec3::splat(*bound)) {
                 return TraversalAction::Prune;
             }
@@ -349,7 +347,7 @@ impl Environment {
                     return TraversalAction::Prune;
                 }
             }
-            if let Some(leaf) = node.leaf_data() {
+            if let Some(leaf) = leaf {
                 let t = idx[leaf as usize];
                 let tri = [verts[t[0] as usize], verts[t[1] as usize], verts[t[2] as usize]];
                 if visit(tri, leaf, bound) {
@@ -366,7 +364,7 @@ impl Environment {
         if dir.length_squared() <= f64::MIN_POSITIVE {
             return (self.point_clearance(a) == 0.0).then_some(0.0);
         }
-        self.mesh.cast_local_ray(&Ray::new(a, dir), 1.0, false)
+        self.bvh.cast_ray(&self.vertices, &self.indices, &Ray::new(a, dir), 1.0)
     }
 
     /// Does segment L_ab touch or cross any triangle?
@@ -405,7 +403,7 @@ impl Environment {
     /// Is `p` at least `d_min` from every triangle? Cheaper than [`Environment::point_clearance`]:
     /// the BVH search stops at `d_min`.
     pub fn point_is_clear(&self, p: Vec3, d_min: f64) -> bool {
-        match self.mesh.project_local_point_with_max_dist(p, false, d_min) {
+        match self.bvh.project_point(&self.vertices, &self.indices, p, d_min) {
             None => true,
             Some(proj) => (proj.point - p).length() >= d_min,
         }

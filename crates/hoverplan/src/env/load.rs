@@ -43,6 +43,14 @@ impl MeshFormat {
 /// Reads a mesh file into a triangle soup (not yet validated; see
 /// [`Environment::from_soup`](super::Environment::from_soup)).
 pub fn load_mesh(path: &Path) -> Result<TriangleSoup, EnvError> {
+    let t0 = std::time::Instant::now();
+    let soup = read_mesh(path)?;
+    tracing::debug!(path = %path.display(), parse_s = t0.elapsed().as_secs_f64(), "mesh parsed");
+    Ok(soup)
+}
+
+/// [`load_mesh`] without its timing.
+fn read_mesh(path: &Path) -> Result<TriangleSoup, EnvError> {
     let format = MeshFormat::from_path(path)?;
     let io = |cause| EnvError::Io { path: path.to_path_buf(), cause };
     let file = std::fs::File::open(path).map_err(io)?;

@@ -1,11 +1,13 @@
-//! The environment: a triangle soup, its parry [`TriMesh`] with BVH, and its statistics.
+//! The environment: a triangle soup, its BVH (parry trees, see [`TriangleBvh`]) and its
+//! statistics.
 //!
 //! No watertightness is assumed (the paper's environments are arbitrary soups); only the start
 //! position decides what is free space.
 
+use super::bvh::TriangleBvh;
 use super::EnvError;
 use parry3d_f64::math::Vector as Vec3;
-use parry3d_f64::shape::TriMesh;
+use rayon::prelude::*;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 
@@ -50,7 +52,9 @@ pub struct MeshStats {
 /// A triangle mesh with its BVH, ready for clearance queries. `Send + Sync`: queries take `&self`.
 #[derive(Clone)]
 pub struct Environment {
-    pub(crate) mesh: TriMesh,
+    pub(crate) vertices: Vec<Vec3>,
+    pub(crate) indices: Vec<[u32; 3]>,
+    pub(crate) bvh: TriangleBvh,
     /// Connected component (by shared edges) of each triangle; used by the region test.
     pub(crate) component: Vec<u32>,
     stats: MeshStats,
@@ -79,50 +83,53 @@ impl Environment {
     /// [`from_soup`](Self::from_soup) taking the soup, so that its buffers are freed or reused
     /// as soon as they are consumed (what a multi-million-triangle load needs to stay lean).
     pub fn from_owned_soup(soup: TriangleSoup, source: &Path) -> Result<Self, EnvError> {
+        Self::build(soup, source, super::bvh::COMPACT_TRIANGLES)
+    }
+
+    /// [`from_owned_soup`](Self::from_owned_soup) with the compact BVH from `compact_triangles`
+    /// triangles on (see [`TriangleBvh`]; small in tests).
+    pub(crate) fn build(soup: TriangleSoup, source: &Path, compact_triangles: usize) -> Result<Self, EnvError> {
         let t0 = std::time::Instant::now();
         let path = || source.to_path_buf();
-        for (i, v) in soup.vertices.iter().enumerate() {
-            if !v.iter().all(|c| c.is_finite()) {
-                return Err(EnvError::NonFinite { path: path(), vertex: i, value: *v });
-            }
+        // Checked and kept in parallel; the first bad vertex or triangle in file order is named.
+        if let Some(i) = soup.vertices.par_iter().position_first(|v| !v.iter().all(|c| c.is_finite())) {
+            return Err(EnvError::NonFinite { path: path(), vertex: i, value: soup.vertices[i] });
         }
         let n = soup.vertices.len();
-        let mut kept: Vec<[u32; 3]> = Vec::with_capacity(soup.triangles.len());
         if n > u32::MAX as usize {
             return Err(EnvError::Build { path: path(), message: format!("{n} vertices exceed the 2^32 limit") });
         }
-        let mut degenerate = 0;
-        for (i, t) in soup.triangles.iter().enumerate() {
-            if let Some(&bad) = t.iter().find(|&&k| k >= n as u64) {
-                return Err(EnvError::IndexOutOfRange { path: path(), triangle: i, index: bad, vertex_count: n });
-            }
-            let [a, b, c] = t.map(|k| Vec3::from(soup.vertices[k as usize]));
-            let edges = [(b - a).length_squared(), (c - b).length_squared(), (a - c).length_squared()];
-            let longest = edges[0].max(edges[1]).max(edges[2]);
-            let t = t.map(|k| k as u32);
-            if (b - a).cross(c - a).length() <= DEGENERATE_RATIO * longest || longest == 0.0 {
-                degenerate += 1;
-                // The longest edge k runs from corner k to corner k + 1.
-                let k = edges.iter().position(|&e| e == longest).unwrap_or(0);
-                kept.push([t[k], t[(k + 1) % 3], t[(k + 1) % 3]]);
-            } else {
-                kept.push(t);
-            }
+        if let Some(i) = soup.triangles.par_iter().position_first(|t| t.iter().any(|&k| k >= n as u64)) {
+            let bad = soup.triangles[i].into_iter().find(|&k| k >= n as u64).unwrap_or(n as u64);
+            return Err(EnvError::IndexOutOfRange { path: path(), triangle: i, index: bad, vertex_count: n });
         }
+        let kept: Vec<[u32; 3]> = soup.triangles.par_iter().map(|t| kept_triangle(&soup.vertices, *t)).collect();
+        // Only a degenerate triangle is kept as `[a, b, b]` (equal indices are equal positions).
+        let degenerate = kept.par_iter().filter(|t| t[1] == t[2]).count();
         drop(soup.triangles);
         if kept.is_empty() {
             return Err(EnvError::NoTriangles { path: path() });
         }
         // Topology first: its sort buffers are freed before the BVH is built, which lowers the
         // peak memory of a multi-million-triangle load.
+        let t_validate = t0.elapsed().as_secs_f64();
         let (closed, component) = topology(&soup.vertices, &kept);
+        let t_topology = t0.elapsed().as_secs_f64();
         // Same size and alignment: the collect reuses the soup's allocation.
         let vertices: Vec<Vec3> = soup.vertices.into_iter().map(Vec3::from).collect();
-        let mesh =
-            TriMesh::new(vertices, kept).map_err(|e| EnvError::Build { path: path(), message: format!("{e:?}") })?;
-        let aabb = mesh.local_aabb();
+        let bvh = TriangleBvh::build(&vertices, &kept, compact_triangles);
+        let t_bvh = t0.elapsed().as_secs_f64();
+        tracing::debug!(
+            triangles = kept.len(),
+            bvh = bvh.kind(),
+            validate_s = t_validate,
+            topology_s = t_topology - t_validate,
+            bvh_s = t_bvh - t_topology,
+            "environment built"
+        );
+        let aabb = bvh.aabb();
         let stats = MeshStats {
-            triangles: mesh.indices().len(),
+            triangles: kept.len(),
             vertices: n,
             degenerate,
             closed: false,
@@ -130,7 +137,15 @@ impl Environment {
             bounds_max: aabb.maxs.to_array(),
         };
         let stats = MeshStats { closed, ..stats };
-        Ok(Environment { mesh, component, stats, source: source.to_path_buf(), build_s: t0.elapsed().as_secs_f64() })
+        Ok(Environment {
+            vertices,
+            indices: kept,
+            bvh,
+            component,
+            stats,
+            source: source.to_path_buf(),
+            build_s: t0.elapsed().as_secs_f64(),
+        })
     }
 
     /// Loads a mesh file (by extension) and builds the environment.
@@ -154,15 +169,20 @@ impl Environment {
         &self.source
     }
 
-    /// The parry mesh (vertices, indices and BVH).
-    pub fn trimesh(&self) -> &TriMesh {
-        &self.mesh
+    /// The vertex positions.
+    pub fn vertices(&self) -> &[Vec3] {
+        &self.vertices
+    }
+
+    /// The kept triangles as vertex index triples (a degenerate one as `[a, b, b]`).
+    pub fn indices(&self) -> &[[u32; 3]] {
+        &self.indices
     }
 
     /// The triangles as vertex triples.
     pub fn triangles(&self) -> impl ExactSizeIterator<Item = [Vec3; 3]> + '_ {
-        let v = self.mesh.vertices();
-        self.mesh.indices().iter().map(move |t| t.map(|k| v[k as usize]))
+        let v = &self.vertices;
+        self.indices.iter().map(move |t| t.map(|k| v[k as usize]))
     }
 }
 
@@ -170,9 +190,25 @@ impl Environment {
     /// The kept triangles as a soup (for export).
     pub fn to_soup(&self) -> TriangleSoup {
         TriangleSoup {
-            vertices: self.mesh.vertices().iter().map(|v| v.to_array()).collect(),
-            triangles: self.mesh.indices().iter().map(|t| t.map(u64::from)).collect(),
+            vertices: self.vertices.iter().map(|v| v.to_array()).collect(),
+            triangles: self.indices.iter().map(|t| t.map(u64::from)).collect(),
         }
+    }
+}
+
+/// Triangle `t` as kept: itself, or when degenerate (see [`DEGENERATE_RATIO`]) its longest edge
+/// as `[a, b, b]` (a point as `[a, a, a]`). The indices are in range.
+fn kept_triangle(vertices: &[[f64; 3]], t: [u64; 3]) -> [u32; 3] {
+    let [a, b, c] = t.map(|k| Vec3::from(vertices[k as usize]));
+    let edges = [(b - a).length_squared(), (c - b).length_squared(), (a - c).length_squared()];
+    let longest = edges[0].max(edges[1]).max(edges[2]);
+    let t = t.map(|k| k as u32);
+    if (b - a).cross(c - a).length() <= DEGENERATE_RATIO * longest || longest == 0.0 {
+        // The longest edge k runs from corner k to corner k + 1.
+        let k = edges.iter().position(|&e| e == longest).unwrap_or(0);
+        [t[k], t[(k + 1) % 3], t[(k + 1) % 3]]
+    } else {
+        t
     }
 }
 
@@ -183,7 +219,6 @@ impl Environment {
 /// Sort-based and parallel: at millions of triangles hashing
 /// every vertex and edge took longer than building the BVH.
 fn topology(vertices: &[[f64; 3]], triangles: &[[u32; 3]]) -> (bool, Vec<u32>) {
-    use rayon::prelude::*;
     // Canonical vertex ids: equal positions (−0 and +0 alike) get the same id.
     let mut keyed: Vec<([u64; 3], u32)> =
         vertices.par_iter().enumerate().map(|(i, v)| (v.map(|c| (c + 0.0).to_bits()), i as u32)).collect();

@@ -1,6 +1,8 @@
-//! The environment: triangle meshes loaded from OBJ, STL or PLY, the parry BVH over them, and
-//! the clearance queries the roadmap and the NLP are built on.
+//! The environment: triangle meshes loaded from OBJ, STL or PLY, the BVH over them (parry's, or
+//! for large meshes a compact tree built in parallel), and the clearance queries the roadmap and
+//! the NLP are built on.
 
+mod bvh;
 mod clearance;
 mod error;
 pub mod geometry;

@@ -53,20 +53,15 @@ const FREE_FORM: &[&[u8]] = &[
     b"con", b"mg",
 ];
 
-/// A face corner as written: a 1-based index, or a negative one relative to the vertices
-/// defined so far in the whole file (`local` of them in this chunk when it was read).
-#[derive(Clone, Copy)]
-struct Corner {
-    index: i64,
-    local: u32,
-}
-
-/// What one chunk holds: its vertices, its triangles' corners and where each triangle's line
-/// starts (a line index within the chunk), and its number of lines.
+/// What one chunk holds: its vertices; its triangles' corners as written (1-based, or negative
+/// counting back from the vertices defined so far in the whole file), how many vertices the
+/// chunk had defined when each triangle was read, and where each triangle's line starts (a line
+/// index within the chunk); and its number of lines.
 #[derive(Default)]
 struct Chunk {
     vertices: Vec<[f64; 3]>,
-    triangles: Vec<[Corner; 3]>,
+    triangles: Vec<[i64; 3]>,
+    locals: Vec<u32>,
     lines_of: Vec<u32>,
     lines: usize,
 }
@@ -91,17 +86,23 @@ pub(crate) fn parse_obj(bytes: &[u8]) -> Result<TriangleSoup, ObjError> {
             }
         }
     }
-    let resolved: Vec<Result<Vec<[u64; 3]>, ObjError>> =
-        done.par_iter().zip(&bases).map(|(c, &(line0, v0))| resolve(c, line0, v0)).collect();
-    let mut soup = TriangleSoup {
-        vertices: Vec::with_capacity(vertex_base as usize),
-        triangles: Vec::with_capacity(done.iter().map(|c| c.triangles.len()).sum()),
-    };
-    for (c, r) in done.into_iter().zip(resolved) {
-        soup.vertices.extend_from_slice(&c.vertices);
-        soup.triangles.extend_from_slice(&r?);
+    // Each chunk resolves its corners straight into its own part of the soup's triangles.
+    let mut triangles = vec![[0u64; 3]; done.iter().map(|c| c.triangles.len()).sum()];
+    let mut parts = Vec::with_capacity(done.len());
+    let mut rest = triangles.as_mut_slice();
+    for c in &done {
+        let (part, tail) = rest.split_at_mut(c.triangles.len());
+        parts.push(part);
+        rest = tail;
     }
-    Ok(soup)
+    let resolved: Vec<Result<(), ObjError>> =
+        done.par_iter().zip(parts).zip(&bases).map(|((c, part), &(line0, v0))| resolve(c, line0, v0, part)).collect();
+    resolved.into_iter().collect::<Result<(), _>>()?;
+    let mut vertices = Vec::with_capacity(vertex_base as usize);
+    for c in done {
+        vertices.extend_from_slice(&c.vertices);
+    }
+    Ok(TriangleSoup { vertices, triangles })
 }
 
 /// Cuts `bytes` into about `parts` pieces, each ending at a line end that no `\` continues.
@@ -140,7 +141,7 @@ fn parse_chunk(bytes: &[u8]) -> Result<Chunk, (usize, String)> {
     let mut logical: Vec<u8> = Vec::new();
     let mut first = 0usize;
     let mut pending = false;
-    let mut polygon: Vec<Corner> = Vec::new();
+    let mut polygon: Vec<i64> = Vec::new();
     for (k, raw) in bytes.split(|&b| b == b'\n').enumerate() {
         let raw = raw.strip_suffix(b"\r").unwrap_or(raw);
         if !pending {
@@ -169,7 +170,7 @@ fn parse_chunk(bytes: &[u8]) -> Result<Chunk, (usize, String)> {
     Ok(c)
 }
 
-fn statement(line: &[u8], c: &mut Chunk, polygon: &mut Vec<Corner>, line_no: u32) -> Result<(), String> {
+fn statement(line: &[u8], c: &mut Chunk, polygon: &mut Vec<i64>, line_no: u32) -> Result<(), String> {
     let line = match line.iter().position(|&b| b == b'#') {
         Some(k) => &line[..k],
         None => line,
@@ -200,12 +201,10 @@ fn statement(line: &[u8], c: &mut Chunk, polygon: &mut Vec<Corner>, line_no: u32
             let local = c.vertices.len() as u32;
             for t in tok {
                 let idx = t.split(|&b| b == b'/').next().unwrap_or(b"");
-                let index = text(idx)
-                    .parse::<i64>()
-                    .ok()
+                let index = integer(idx)
                     .filter(|&i| i != 0)
                     .ok_or_else(|| format!("corner {:?} is not a vertex index", text(t)))?;
-                polygon.push(Corner { index, local });
+                polygon.push(index);
             }
             let need = match word {
                 b"f" => 3,
@@ -215,8 +214,9 @@ fn statement(line: &[u8], c: &mut Chunk, polygon: &mut Vec<Corner>, line_no: u32
             if polygon.len() < need {
                 return Err(format!("{:?} has {} corners; it needs at least {need}", text(line).trim(), polygon.len()));
             }
-            let mut push = |t: [Corner; 3]| {
+            let mut push = |t: [i64; 3]| {
                 c.triangles.push(t);
+                c.locals.push(local);
                 c.lines_of.push(line_no);
             };
             match word {
@@ -234,36 +234,88 @@ fn statement(line: &[u8], c: &mut Chunk, polygon: &mut Vec<Corner>, line_no: u32
     Ok(())
 }
 
-/// Turns the chunk's corners into 0-based vertex indices; `line0` and `v0` are the lines and
-/// vertices of the chunks before it.
-fn resolve(c: &Chunk, line0: usize, v0: u64) -> Result<Vec<[u64; 3]>, ObjError> {
-    let mut out = Vec::with_capacity(c.triangles.len());
-    for (t, &line) in c.triangles.iter().zip(&c.lines_of) {
-        let mut tri = [0u64; 3];
-        for (k, corner) in t.iter().enumerate() {
-            let defined = v0 + corner.local as u64;
-            let i = if corner.index > 0 { corner.index - 1 } else { defined as i64 + corner.index };
+/// Turns the chunk's corners into 0-based vertex indices, written to `out` (one per triangle);
+/// `line0` and `v0` are the lines and vertices of the chunks before it.
+fn resolve(c: &Chunk, line0: usize, v0: u64, out: &mut [[u64; 3]]) -> Result<(), ObjError> {
+    for (((t, &local), &line), tri) in c.triangles.iter().zip(&c.locals).zip(&c.lines_of).zip(out) {
+        let defined = v0 + local as u64;
+        for (k, &index) in t.iter().enumerate() {
+            let i = if index > 0 { index - 1 } else { defined as i64 + index };
             if i < 0 || i as u64 >= defined {
                 return Err((
                     Some(format!("line {}", line0 + line as usize + 1)),
                     format!(
-                        "index {} does not name one of the {defined} vertices defined so far \
-                         (is the file truncated, or the face before its vertices?)",
-                        corner.index
+                        "index {index} does not name one of the {defined} vertices defined so far \
+                         (is the file truncated, or the face before its vertices?)"
                     ),
                 ));
             }
             tri[k] = i as u64;
         }
-        out.push(tri);
     }
-    Ok(out)
+    Ok(())
 }
 
 fn number(t: &[u8]) -> Option<f64> {
     std::str::from_utf8(t).ok()?.parse().ok()
 }
 
+/// A decimal integer with an optional sign, as `str::parse::<i64>` reads it (`None` when it
+/// is not one or overflows), without building a string.
+fn integer(t: &[u8]) -> Option<i64> {
+    let (negative, digits) = match t.first() {
+        Some(b'-') => (true, &t[1..]),
+        Some(b'+') => (false, &t[1..]),
+        _ => (false, t),
+    };
+    if digits.is_empty() {
+        return None;
+    }
+    let mut value: i64 = 0;
+    for &d in digits {
+        if !d.is_ascii_digit() {
+            return None;
+        }
+        let d = i64::from(d - b'0');
+        value = value.checked_mul(10)?;
+        value = if negative { value.checked_sub(d)? } else { value.checked_add(d)? };
+    }
+    Some(value)
+}
+
 fn text(t: &[u8]) -> String {
     String::from_utf8_lossy(t).into_owned()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::integer;
+
+    #[test]
+    fn integers_are_read_as_str_parse_reads_them() {
+        for t in [
+            "1",
+            "+7",
+            "-3",
+            "0",
+            "-0",
+            "007",
+            "",
+            "+",
+            "-",
+            "1a",
+            " 1",
+            "1 ",
+            "--1",
+            "+-1",
+            "9223372036854775807",
+            "9223372036854775808",
+            "-9223372036854775808",
+            "-9223372036854775809",
+            "1.0",
+            "١",
+        ] {
+            assert_eq!(integer(t.as_bytes()), t.parse::<i64>().ok(), "{t:?}");
+        }
+    }
 }

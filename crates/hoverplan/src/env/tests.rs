@@ -258,3 +258,82 @@ fn bad_soups_name_the_problem() {
     let e = Environment::from_soup(&TriangleSoup::default(), Path::new("empty.stl")).unwrap_err();
     assert!(matches!(e, EnvError::NoTriangles { .. }), "{e}");
 }
+
+/// Random query points and segments over the 10 m cube of [`random_soup`], and beyond it.
+fn queries(seed: u64, n: usize) -> Vec<(Vec3, Vec3)> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    (0..n)
+        .map(|_| {
+            let a = v(&mut rng, -2.0, 12.0);
+            (a, a + v(&mut rng, -3.0, 3.0))
+        })
+        .collect()
+}
+
+#[test]
+fn a_small_mesh_has_the_tree_parry_builds_and_parry_answers() {
+    use parry3d_f64::query::{PointQuery, Ray, RayCast};
+    let soup = random_soup(9, 500);
+    let env = Environment::from_soup(&soup, Path::new("random")).unwrap();
+    assert_eq!(env.bvh.kind(), "parry");
+    let vertices: Vec<Vec3> = soup.vertices.iter().map(|&p| Vec3::from(p)).collect();
+    let indices: Vec<[u32; 3]> = soup.triangles.iter().map(|t| t.map(|k| k as u32)).collect();
+    let mesh = parry3d_f64::shape::TriMesh::new(vertices, indices).unwrap();
+    assert_eq!(env.stats().bounds_min, mesh.local_aabb().mins.to_array());
+    assert_eq!(env.stats().bounds_max, mesh.local_aabb().maxs.to_array());
+    let mut visited = (Vec::new(), Vec::new());
+    env.bvh.traverse(&env.vertices, &env.indices, |aabb, leaf| {
+        visited.0.push((*aabb, leaf));
+        parry3d_f64::partitioning::TraversalAction::Continue
+    });
+    mesh.bvh().traverse(|node| {
+        visited.1.push((node.aabb(), node.leaf_data()));
+        parry3d_f64::partitioning::TraversalAction::Continue
+    });
+    assert_eq!(visited.0, visited.1, "the same nodes in the same order");
+    for (a, b) in queries(10, 300) {
+        assert_eq!(env.point_clearance(a).to_bits(), mesh.distance_to_local_point(a, false).to_bits());
+        let ray = Ray::new(a, b - a);
+        assert_eq!(env.bvh.cast_ray(&env.vertices, &env.indices, &ray, 1.0), mesh.cast_local_ray(&ray, 1.0, false));
+        let ours = env.bvh.project_point(&env.vertices, &env.indices, a, 0.5).map(|p| p.point);
+        assert_eq!(ours, mesh.project_local_point_with_max_dist(a, false, 0.5).map(|p| p.point));
+    }
+}
+
+#[test]
+fn the_compact_bvh_answers_as_parrys_whatever_the_number_of_threads() {
+    let soup = random_soup(11, 2000);
+    let one = Environment::from_soup(&soup, Path::new("random")).unwrap();
+    let compact = |threads| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| Environment::build(soup.clone(), Path::new("random"), 100).unwrap())
+    };
+    let (f1, f2) = (compact(1), compact(2));
+    assert_eq!((one.bvh.kind(), f1.bvh.kind(), f2.bvh.kind()), ("parry", "compact", "compact"));
+    assert_eq!(f1.stats(), one.stats());
+    assert_eq!((&f1.vertices, &f1.indices, &f1.component), (&one.vertices, &one.indices, &one.component));
+    let distances = |x: Vec<(u32, SegmentClearance)>| x.into_iter().map(|c| (c.0, c.1.distance)).collect::<Vec<_>>();
+    for (a, b) in queries(12, 400) {
+        // The same tree on 1 and 2 threads: the same answers, witnesses and all.
+        assert_eq!(f1.segment_clearance(a, b), f2.segment_clearance(a, b));
+        assert_eq!(f1.segment_triangles_within(a, b, 1.0), f2.segment_triangles_within(a, b, 1.0));
+        assert_eq!(f1.point_clearance(a).to_bits(), f2.point_clearance(a).to_bits());
+        // The compact tree and parry's: every distance and decision bit for bit.
+        assert_eq!(f1.point_clearance(a).to_bits(), one.point_clearance(a).to_bits());
+        assert_eq!(f1.point_is_clear(a, 0.3), one.point_is_clear(a, 0.3));
+        assert_eq!(f1.segment_clearance(a, b).distance.to_bits(), one.segment_clearance(a, b).distance.to_bits());
+        assert_eq!(
+            f1.segment_clearance_within(a, b, 0.2).map(|c| c.distance),
+            one.segment_clearance_within(a, b, 0.2).map(|c| c.distance)
+        );
+        assert_eq!(
+            distances(f1.segment_triangles_within(a, b, 1.0)),
+            distances(one.segment_triangles_within(a, b, 1.0))
+        );
+        assert_eq!(f1.segment_intersects(a, b), one.segment_intersects(a, b));
+        assert_eq!(f1.line_of_sight(a, b, 0.3), one.line_of_sight(a, b, 0.3));
+        assert_eq!(f1.segment_within(a, b, 0.3), one.segment_within(a, b, 0.3));
+        assert_eq!(f1.segment_depth(a, b).map(|d| (d.0, d.3)), one.segment_depth(a, b).map(|d| (d.0, d.3)));
+        assert_eq!(f1.crossings(a, b), one.crossings(a, b));
+    }
+}
