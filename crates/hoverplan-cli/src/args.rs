@@ -208,6 +208,47 @@ pub struct PlanArgs {
     /// order). Exit 0 when every query succeeded, 1 otherwise.
     #[arg(long, value_name = "CSV")]
     pub queries: Option<PathBuf>,
+    /// With --queries: plan only shard I of N (0 ≤ I < N), every N-th data row from row I
+    /// (rows counted from 0 after the header, bad rows included), for job arrays; --out then
+    /// holds that shard's plans in input order.
+    #[arg(long, value_name = "I/N", value_parser = parse_shard)]
+    pub shard: Option<Shard>,
+    /// With --queries: exit 0 once the batch ran and --out is written, whatever each query's
+    /// outcome (a job array's task succeeded; the statuses are in --out).
+    #[arg(long)]
+    pub allow_failures: bool,
+}
+
+/// `--shard I/N`: shard `index` of `count`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Shard {
+    /// I, from 0.
+    pub index: u64,
+    /// N, at least 1.
+    pub count: u64,
+}
+
+impl Shard {
+    /// Whether data row `row` (from 0) belongs to this shard.
+    pub fn holds(&self, row: u64) -> bool {
+        row % self.count == self.index
+    }
+}
+
+/// `I/N` with 0 ≤ I < N.
+fn parse_shard(s: &str) -> Result<Shard, String> {
+    let (i, n) = s.split_once('/').ok_or_else(|| format!("{s:?} is not I/N (e.g. 0/4: shard 0 of 4)"))?;
+    let num = |t: &str, what: &str| {
+        t.trim().parse::<u64>().map_err(|_| format!("{s:?}: {what} {t:?} is not a non-negative integer"))
+    };
+    let (index, count) = (num(i, "I")?, num(n, "N")?);
+    if count == 0 {
+        return Err(format!("{s:?}: N must be at least 1"));
+    }
+    if index >= count {
+        return Err(format!("{s:?}: I must be below N (shards are numbered 0 to {})", count - 1));
+    }
+    Ok(Shard { index, count })
 }
 
 /// Options shared by `plan` and `bench`.

@@ -68,6 +68,9 @@ pub fn run(args: PlanArgs, v: super::Verbosity) -> anyhow::Result<ExitCode> {
     if let Some(q) = &args.queries {
         return super::queries::run(&s, q, &args, load_s);
     }
+    if args.shard.is_some() || args.allow_failures {
+        anyhow::bail!("--shard and --allow-failures apply to a batch: give --queries <CSV>");
+    }
     let seed = args.seed.unwrap_or(s.settings.seed);
     let tf0 = s.settings.final_time;
     let (p, s, probes) = match args.objective {

@@ -130,6 +130,8 @@ pub fn run(s: &Scenario, path: &Path, args: &PlanArgs, load_s: f64) -> anyhow::R
     let sources = crate::paths::Sources::new(&s.mesh_source, &args.scenario, out);
     let (mut total, mut ok, mut build_s) = (0usize, 0usize, 0.0);
     let mut failures: Vec<String> = Vec::new();
+    // Data rows read so far, for --shard.
+    let mut row_no: u64 = 0;
     super::with_threads(args.flags.threads, || {
         let mut batch = Batch::new(s, &[]);
         hoverplan::atomic::write_atomic_with(out, |w| loop {
@@ -137,6 +139,10 @@ pub fn run(s: &Scenario, path: &Path, args: &PlanArgs, load_s: f64) -> anyhow::R
             while rows.len() < CHUNK {
                 match reader.next_row().map_err(std::io::Error::other)? {
                     Some((line, mut row)) => {
+                        row_no += 1;
+                        if args.shard.is_some_and(|sh| !sh.holds(row_no - 1)) {
+                            continue;
+                        }
                         if let (Ok(q), Some(seed)) = (&mut row, args.seed) {
                             q.seed = q.seed.or(Some(seed));
                         }
@@ -181,8 +187,9 @@ pub fn run(s: &Scenario, path: &Path, args: &PlanArgs, load_s: f64) -> anyhow::R
     })?
     .map_err(|e| anyhow::anyhow!("cannot write {}: {e}", out.display()))?;
     let wall = t.elapsed().as_secs_f64();
+    let shard = args.shard.map(|sh| format!(" (shard {}/{})", sh.index, sh.count)).unwrap_or_default();
     crate::say!(
-        "{}: {ok} of {total} queries succeeded; roadmap build {:.1} ms, all queries {:.3} s wall ({:.1} queries/s); wrote {}",
+        "{}{shard}: {ok} of {total} queries succeeded; roadmap build {:.1} ms, all queries {:.3} s wall ({:.1} queries/s); wrote {}",
         s.name,
         build_s * 1e3,
         wall,
@@ -195,5 +202,5 @@ pub fn run(s: &Scenario, path: &Path, args: &PlanArgs, load_s: f64) -> anyhow::R
     if total - ok > failures.len() {
         crate::say!("  and {} more that did not succeed", total - ok - failures.len());
     }
-    Ok(if ok == total { ExitCode::SUCCESS } else { ExitCode::from(1) })
+    Ok(if ok == total || args.allow_failures { ExitCode::SUCCESS } else { ExitCode::from(1) })
 }
