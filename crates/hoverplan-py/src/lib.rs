@@ -11,6 +11,10 @@
 //! - `planning.rs`: `plan`, the whole pipeline with the GIL released;
 //! - `batch.rs`: `plan_batch` and `BatchResult`;
 //! - `verify.rs`: `verify` (the CLI's verify) and `VerifyResult`.
+//!
+//! Everything is behind the feature `python` (maturin turns it on): without it the crate is
+//! empty, so a plain `cargo build`/`cargo test --workspace` needs no Python.
+#![cfg(feature = "python")]
 
 mod arrays;
 mod batch;
