@@ -73,7 +73,8 @@ class Planner:
     Example::
 
         ds = ray.data.from_pandas(df)
-        out = ds.map_batches(Planner, fn_constructor_args=("worlds/maze.toml",), concurrency=4)
+        out = ds.map_batches(Planner, fn_constructor_args=("worlds/maze.toml",),
+                             compute=ray.data.ActorPoolStrategy(size=4))
     """
 
     def __init__(self, scenario_path, threads=1):
@@ -172,5 +173,5 @@ def plan_dataset(worlds, queries, *, threads=1, concurrency=None, batch_size=64)
         fn_constructor_kwargs={"threads": threads},
         batch_size=batch_size,
         batch_format="numpy",
-        concurrency=concurrency,
+        compute=ray.data.ActorPoolStrategy(size=concurrency),
     )
