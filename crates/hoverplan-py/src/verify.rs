@@ -6,7 +6,6 @@ use crate::errors::{plan_file_error, PlanFileError};
 use crate::plan::PyPlan;
 use crate::scenario::PyScenario;
 use hoverplan::model::hover_state;
-use hoverplan::scenario::fmt_point;
 use hoverplan::verify::{verify as verify_controls, PlanFile, VerifyReport};
 use pyo3::prelude::*;
 
@@ -80,39 +79,12 @@ pub fn verify(py: Python<'_>, plan: &PyPlan, scenario: &PyScenario) -> PyResult<
     file.times = Some(plan.times.clone());
     file.states = Some(plan.states.iter().map(|s| s.to_vec()).collect());
     let s = scenario.inner.clone();
-    let inconsistent =
-        |why: String| PlanFileError::new_err(format!("{}: plan file inconsistent: {why}", label.display()));
-    for (what, a, b) in
-        [("start", file.scenario.start, s.settings.start), ("goal", file.scenario.goal, s.settings.goal)]
-    {
-        if a.iter().zip(&b).any(|(x, y)| (x - y).abs() > 1e-9) {
-            return Err(PlanFileError::new_err(format!(
-                "the plan's {what} {} differs from the scenario's {}",
-                fmt_point(a),
-                fmt_point(b)
-            )));
-        }
-    }
     let set = &s.settings;
-    if file.scenario.d_min != set.d_min {
-        return Err(inconsistent(format!(
-            "scenario.d_min = {}, but the scenario's d_min is {}",
-            file.scenario.d_min, set.d_min
-        )));
-    }
-    if let Some(v) = &file.vehicle {
-        let (a, b) =
-            (serde_json::to_value(v).unwrap_or_default(), serde_json::to_value(&set.vehicle).unwrap_or_default());
-        if let (Some(a), Some(b)) = (a.as_object(), b.as_object()) {
-            if let Some((k, v)) = b.iter().find(|(k, v)| a.get(*k) != Some(v)) {
-                let mine = a.get(k).map(|x| x.to_string()).unwrap_or_else(|| "absent".into());
-                return Err(inconsistent(format!("vehicle.{k} = {mine}, but the scenario's is {v}")));
-            }
-        }
-    }
+    file.check_endpoints(set.start, set.goal).map_err(PlanFileError::new_err)?;
+    file.check_consistent(set.d_min, &set.vehicle, set.start)
+        .map_err(|why| PlanFileError::new_err(format!("{}: plan file inconsistent: {why}", label.display())))?;
     let h = file.scenario.final_time / file.scenario.horizon_steps as f64;
     let y0 = hover_state(&set.vehicle, set.start, 0.0);
-    file.check_against_rollout(&set.vehicle, &y0).map_err(inconsistent)?;
     let (goal, d_min) = (set.goal, set.d_min);
     let rep = py.detach(|| verify_controls(&s.env, &s.settings.vehicle, &y0, &file.controls, h, goal, d_min).0);
     Ok(rep.into())

@@ -84,8 +84,7 @@ pub fn world(plan: &PlanFile, plan_path: &Path, scenario: Option<&str>) -> anyho
             }
         }
     };
-    check_same(ps.start, w.start, "start")?;
-    check_same(ps.goal, w.goal, "goal")?;
+    plan.check_endpoints(w.start, w.goal).map_err(anyhow::Error::msg)?;
     Ok(w)
 }
 
@@ -100,41 +99,12 @@ pub fn run(args: VerifyArgs) -> anyhow::Result<ExitCode> {
         );
     }
     let inconsistent = |why: String| anyhow::anyhow!("{}: plan file inconsistent: {why}", args.plan.display());
-    if plan.scenario.d_min != w.d_min {
-        return Err(inconsistent(format!(
-            "scenario.d_min = {}, but the scenario's d_min is {}",
-            plan.scenario.d_min, w.d_min
-        )));
-    }
-    if let Some(v) = &plan.vehicle {
-        if let Some(field) = first_difference(v, &w.vehicle) {
-            return Err(inconsistent(field));
-        }
-    }
+    plan.check_consistent(w.d_min, &w.vehicle, w.start).map_err(inconsistent)?;
     let h = plan.scenario.final_time / plan.scenario.horizon_steps as f64;
     let y0 = hover_state(&w.vehicle, w.start, 0.0);
-    plan.check_against_rollout(&w.vehicle, &y0).map_err(inconsistent)?;
     let (rep, _) = verify(&w.env, &w.vehicle, &y0, &plan.controls, h, w.goal, w.d_min);
     print_report(&rep);
     Ok(if rep.safe { ExitCode::SUCCESS } else { ExitCode::from(1) })
-}
-
-/// The first vehicle parameter in which the plan file's vehicle differs from the scenario's, as
-/// "vehicle.NAME = plan's, but the scenario's is scenario's".
-fn first_difference(plan: &VehicleParams, scenario: &VehicleParams) -> Option<String> {
-    let (a, b) = (serde_json::to_value(plan).ok()?, serde_json::to_value(scenario).ok()?);
-    let (a, b) = (a.as_object()?, b.as_object()?);
-    b.iter().find(|(k, v)| a.get(*k) != Some(v)).map(|(k, v)| {
-        let mine = a.get(k).map(|x| x.to_string()).unwrap_or_else(|| "absent".into());
-        format!("vehicle.{k} = {mine}, but the scenario's is {v}")
-    })
-}
-
-fn check_same(a: [f64; 3], b: [f64; 3], what: &str) -> anyhow::Result<()> {
-    if a.iter().zip(&b).any(|(x, y)| (x - y).abs() > 1e-9) {
-        anyhow::bail!("the plan's {what} {} differs from the scenario's {}", fmt_point(a), fmt_point(b));
-    }
-    Ok(())
 }
 
 fn print_report(rep: &hoverplan::verify::VerifyReport) {

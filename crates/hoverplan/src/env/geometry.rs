@@ -238,6 +238,20 @@ pub fn segment_triangle(a: Vec3, b: Vec3, tri: [Vec3; 3]) -> (f64, Vec3, f64, Ve
     best
 }
 
+/// Formats a point as `(x, y, z)` for messages.
+pub fn fmt_point(p: [f64; 3]) -> String {
+    let c = p.map(|x| {
+        let s = format!("{x:.3}");
+        let s = if s.contains('.') { s.trim_end_matches('0').trim_end_matches('.').to_string() } else { s };
+        if s == "-0" {
+            "0".to_string()
+        } else {
+            s
+        }
+    });
+    format!("({}, {}, {})", c[0], c[1], c[2])
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

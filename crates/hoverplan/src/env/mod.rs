@@ -15,6 +15,7 @@ mod write;
 
 pub use clearance::{dist_beta, ClearanceBranch, Gather, RefClearance, SegmentClearance};
 pub use error::EnvError;
+pub use geometry::fmt_point;
 pub use load::{load_mesh, parse_mesh, MeshFormat};
 pub use mesh::{Environment, MeshStats, TriangleSoup};
 pub use parry3d_f64::math::Vector as Vec3;

@@ -2,7 +2,7 @@
 //! validate every field against it.
 
 use super::{builtin, ScenarioError, ScenarioSettings};
-use crate::env::{Environment, MeshFormat, Vec3};
+use crate::env::{fmt_point, Environment, MeshFormat, Vec3};
 use std::path::{Path, PathBuf};
 
 /// A validated scenario with its environment built.
@@ -16,20 +16,6 @@ pub struct Scenario {
     pub name: String,
     /// Where the mesh came from: the resolved file path, or `builtin:<name>`.
     pub mesh_source: PathBuf,
-}
-
-/// Formats a point as `(x, y, z)` for messages.
-pub fn fmt_point(p: [f64; 3]) -> String {
-    let c = p.map(|x| {
-        let s = format!("{x:.3}");
-        let s = if s.contains('.') { s.trim_end_matches('0').trim_end_matches('.').to_string() } else { s };
-        if s == "-0" {
-            "0".to_string()
-        } else {
-            s
-        }
-    });
-    format!("({}, {}, {})", c[0], c[1], c[2])
 }
 
 impl ScenarioSettings {

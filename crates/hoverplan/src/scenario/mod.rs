@@ -9,7 +9,8 @@ mod load;
 mod path;
 mod settings;
 
+pub use crate::env::fmt_point;
 pub use error::ScenarioError;
 pub(crate) use load::validate_against;
-pub use load::{fmt_point, write_scenario, Scenario};
+pub use load::{write_scenario, Scenario};
 pub use settings::ScenarioSettings;

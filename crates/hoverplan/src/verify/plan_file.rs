@@ -164,6 +164,36 @@ impl PlanFile {
         Ok(())
     }
 
+    /// Whether the plan's start and goal are `start` and `goal` (within 1e-9 m): else "the plan's
+    /// start (x, y, z) differs from the scenario's (x, y, z)".
+    pub fn check_endpoints(&self, start: [f64; 3], goal: [f64; 3]) -> Result<(), String> {
+        for (what, a, b) in [("start", self.scenario.start, start), ("goal", self.scenario.goal, goal)] {
+            if a.iter().zip(&b).any(|(x, y)| (x - y).abs() > 1e-9) {
+                return Err(format!(
+                    "the plan's {what} {} differs from the scenario's {}",
+                    crate::env::fmt_point(a),
+                    crate::env::fmt_point(b)
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Whether the plan file's own numbers agree with the scenario judging it: its `d_min`, its
+    /// vehicle (when it records one), and its times and knot states with the verifier's
+    /// integration of its controls from the start hover at `start`
+    /// ([`PlanFile::check_against_rollout`]). The error is the reason, for "plan file
+    /// inconsistent: ...".
+    pub fn check_consistent(&self, d_min: f64, vehicle: &VehicleParams, start: [f64; 3]) -> Result<(), String> {
+        if self.scenario.d_min != d_min {
+            return Err(format!("scenario.d_min = {}, but the scenario's d_min is {d_min}", self.scenario.d_min));
+        }
+        if let Some(field) = self.vehicle.as_ref().and_then(|v| first_difference(v, vehicle)) {
+            return Err(field);
+        }
+        self.check_against_rollout(vehicle, &crate::model::hover_state(vehicle, start, 0.0))
+    }
+
     /// Reads and checks a plan.json.
     pub fn load(path: &Path) -> Result<Self, PlanFileError> {
         let text =
@@ -225,4 +255,15 @@ impl PlanFile {
         }
         Ok(f)
     }
+}
+
+/// The first vehicle parameter in which the plan file's vehicle differs from the scenario's, as
+/// "vehicle.NAME = plan's, but the scenario's is scenario's".
+fn first_difference(plan: &VehicleParams, scenario: &VehicleParams) -> Option<String> {
+    let (a, b) = (serde_json::to_value(plan).ok()?, serde_json::to_value(scenario).ok()?);
+    let (a, b) = (a.as_object()?, b.as_object()?);
+    b.iter().find(|(k, v)| a.get(*k) != Some(v)).map(|(k, v)| {
+        let mine = a.get(k).map(|x| x.to_string()).unwrap_or_else(|| "absent".into());
+        format!("vehicle.{k} = {mine}, but the scenario's is {v}")
+    })
 }
