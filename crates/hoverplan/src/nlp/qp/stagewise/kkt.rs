@@ -12,8 +12,8 @@
 //! Without rows on the next knot this is the Riccati recursion run forward: what block k passes
 //! to block k + 1 is the cost-to-arrive's Hessian on dy_k, (D_k + δ + E_k Φ̂_k⁻¹ E_kᵀ)⁻¹.
 
-use super::super::stage::{StageQp, NX};
-use super::dense::{dot, forward, ldl, solve, NB};
+use super::super::stage::{StageQp, NU, NX, NZ};
+use super::dense::{backward, dot, dot_row, forward, ldl_kkt, NB};
 use super::workspace::Workspace;
 use super::StagewiseSettings;
 
@@ -91,103 +91,131 @@ impl Workspace {
             let nz = st.nz;
             let nb = nz + NX;
             // Block k = [Φ_k, E_kᵀ; E_k, −D_k] (lower triangle), minus what block k − 1 passed on
-            // (already in fac[k]'s top-left NX × NX when k > 0).
+            // (`carry[k]`, on dy_{k−1}: z_k's first NX).
             let f = &mut self.fac[k];
             let phi = &self.phi[k];
             for p in 0..nz {
-                for q in 0..=p {
-                    let carried = if k > 0 && p < NX { f[p * NB + q] } else { 0.0 };
-                    f[p * NB + q] = phi[p * NB + q] - carried;
+                f[p][..=p].copy_from_slice(&phi[p * NB..p * NB + p + 1]);
+                f[p][p] += set.reg_primal;
+            }
+            if k > 0 {
+                for (row, c) in f.iter_mut().zip(&self.carry[k]) {
+                    for (x, v) in row.iter_mut().zip(c) {
+                        *x -= v;
+                    }
                 }
-                f[p * NB + p] += set.reg_primal;
             }
             for r in 0..NX {
-                for l in 0..nz {
-                    f[(nz + r) * NB + l] = st.jac[r * nz + l];
-                }
-                for c in 0..=r {
-                    f[(nz + r) * NB + nz + c] = 0.0;
-                }
-                f[(nz + r) * NB + nz + r] = -(self.dk[k][r] + set.reg_dual);
+                let row = &mut f[nz + r];
+                row[..nz].copy_from_slice(&st.jac[r * nz..(r + 1) * nz]);
+                row[nz..nz + r].fill(0.0);
+                row[nz + r] = -(self.dk[k][r] + set.reg_dual);
             }
-            replaced += ldl(f, nb, nz, set.pivot_min, set.pivot_reg);
+            for row in f[nb..].iter_mut() {
+                row.fill(0.0);
+            }
+            replaced += match nz {
+                NZ => ldl_kkt::<NZ>(f, &mut self.dfac[k], set.pivot_min, set.pivot_reg),
+                // The first stage: z_1 = u_1.
+                _ => ldl_kkt::<NU>(f, &mut self.dfac[k], set.pivot_min, set.pivot_reg),
+            };
             if k + 1 == self.n {
                 break;
             }
-            // Pass on C̄ M⁻¹ C̄ᵀ, C̄ = [coupling | −I] the rows of dy_k: with Y = L⁻¹ C̄ᵀ it is
-            // Yᵀ D⁻¹ Y. Without a coupling Y's first nz rows vanish.
+            // Pass on C̄ M⁻¹ C̄ᵀ, C̄ = [coupling | −I] the rows of dy_k: with Y = L⁻¹ C̄ᵀ (nb × NX,
+            // by rows) it is Yᵀ D⁻¹ Y. Without a coupling Y's first nz rows vanish.
             let from = if self.cross[k] { 0 } else { nz };
-            let mut y = [[0.0; NB]; NX];
-            for (a, ya) in y.iter_mut().enumerate() {
-                if self.cross[k] {
-                    ya[..nz].copy_from_slice(&self.coup[k][a * NB..a * NB + nz]);
+            let mut y = [[0.0; NX]; NB];
+            if self.cross[k] {
+                for (q, yq) in y[..nz].iter_mut().enumerate() {
+                    for (a, v) in yq.iter_mut().enumerate() {
+                        *v = self.coup[k][a * NB + q];
+                    }
                 }
-                ya[nz + a] = -1.0;
-                forward(&self.fac[k], nb, from, ya);
+            }
+            for a in 0..NX {
+                y[nz + a][a] = -1.0;
             }
             let f = &self.fac[k];
-            let mut yd = [[0.0; NB]; NX];
-            for (a, row) in yd.iter_mut().enumerate() {
-                for j in from..nb {
-                    row[j] = y[a][j] / f[j * NB + j];
+            for i in from + 1..nb {
+                let mut yi = y[i];
+                for (l, yj) in f[i][from..i].iter().zip(&y[from..i]) {
+                    for (v, w) in yi.iter_mut().zip(yj) {
+                        *v -= l * w;
+                    }
                 }
+                y[i] = yi;
             }
-            let next = &mut self.fac[k + 1];
-            for a in 0..NX {
-                for b in 0..=a {
-                    next[a * NB + b] = dot(&y[a][from..nb], &yd[b][from..nb]);
+            // D⁻¹ Y, kept: its transpose is the factor's sub-diagonal block L_{k+1,k}
+            // (L_{k+1,k} D_k L_kᵀ = C̄_k), which the solves apply instead of solving with block k
+            // a second time.
+            let d = &self.dfac[k];
+            let mut carry = [[0.0; NB]; NX];
+            let lsub = &mut self.lsub[k];
+            for j in from..nb {
+                let mut yd = y[j];
+                for v in yd.iter_mut() {
+                    *v /= d[j];
                 }
+                for (row, ya) in carry.iter_mut().zip(&y[j]) {
+                    for (c, w) in row.iter_mut().zip(&yd) {
+                        *c += ya * w;
+                    }
+                }
+                lsub[j] = yd;
             }
+            self.carry[k + 1] = carry;
+            self.lfrom[k] = from;
         }
+        self.regularized = replaced > 0;
         replaced
     }
 
-    /// Solves the factored system for the right-hand side (`rhs_d`, `rhs_l`) into (`sol_d`,
-    /// `sol_l`).
+    /// Solves the factored system L D Lᵀ for the right-hand side (`rhs_d`, `rhs_l`) into
+    /// (`sol_d`, `sol_l`): L is block lower bidiagonal, its diagonal blocks the stages' unit
+    /// lower factors L_k and its sub-diagonal blocks L_{k+1,k} (`lsub`), so each stage takes one
+    /// forward and one backward triangular sweep.
     pub(super) fn solve_factored(&mut self) {
         let n = self.n;
-        // Forward: u_k = M_k⁻¹ v_k, v_{k+1} = r_{k+1} − C̄_k u_k.
+        // Forward: w_k = L_k⁻¹ (r_k − L_{k,k−1} w_{k−1}).
         for k in 0..n {
             let (nz, off) = (self.nz[k], self.off[k]);
+            let nb = nz + NX;
             let mut v = [0.0; NB];
             v[..nz].copy_from_slice(&self.rhs_d[off..off + nz]);
-            v[nz..nz + NX].copy_from_slice(&self.rhs_l[NX * k..NX * (k + 1)]);
+            v[nz..nb].copy_from_slice(&self.rhs_l[NX * k..NX * (k + 1)]);
             if k > 0 {
-                let (pz, prev) = (self.nz[k - 1], &self.u[k - 1]);
-                for a in 0..NX {
-                    let mut c = -prev[pz + a];
-                    if self.cross[k - 1] {
-                        c += (0..pz).map(|q| self.coup[k - 1][a * NB + q] * prev[q]).sum::<f64>();
+                let (pb, from) = (self.nz[k - 1] + NX, self.lfrom[k - 1]);
+                let (prev, sub) = (&self.u[k - 1], &self.lsub[k - 1]);
+                for (p, row) in prev[from..pb].iter().zip(&sub[from..pb]) {
+                    for (va, l) in v.iter_mut().zip(row) {
+                        *va -= l * p;
                     }
-                    v[a] -= c;
                 }
             }
-            solve(&self.fac[k], nz + NX, &mut v);
+            forward(&self.fac[k], nb, &mut v);
             self.u[k] = v;
         }
-        // Backward: x_k = u_k − M_k⁻¹ C̄_kᵀ x_{k+1}[..NX].
+        // Backward: x_k = L_k⁻ᵀ (D_k⁻¹ w_k − L_{k+1,k}ᵀ x_{k+1}), where L_{k+1,k} acts on the
+        // next block's first NX entries (dy_k).
+        let mut next = [0.0; NX];
         for k in (0..n).rev() {
             let (nz, off) = (self.nz[k], self.off[k]);
+            let nb = nz + NX;
             let mut x = self.u[k];
+            for (xj, d) in x[..nb].iter_mut().zip(&self.dfac[k]) {
+                *xj /= d;
+            }
             if k + 1 < n {
-                let next = self.off[k + 1];
-                let mut c = [0.0; NB];
-                for a in 0..NX {
-                    let xa = self.sol_d[next + a];
-                    c[nz + a] = -xa;
-                    if self.cross[k] {
-                        for q in 0..nz {
-                            c[q] += self.coup[k][a * NB + q] * xa;
-                        }
-                    }
-                }
-                solve(&self.fac[k], nz + NX, &mut c);
-                for j in 0..nz + NX {
-                    x[j] -= c[j];
+                let (from, sub) = (self.lfrom[k], &self.lsub[k]);
+                for (xj, row) in x[from..nb].iter_mut().zip(&sub[from..nb]) {
+                    *xj -= dot_row(row, &next);
                 }
             }
+            backward(&self.fac[k], nb, &mut x);
             self.sol_d[off..off + nz].copy_from_slice(&x[..nz]);
-            self.sol_l[NX * k..NX * (k + 1)].copy_from_slice(&x[nz..nz + NX]);
+            self.sol_l[NX * k..NX * (k + 1)].copy_from_slice(&x[nz..nb]);
+            next.copy_from_slice(&x[..NX]);
         }
     }
 
@@ -233,10 +261,13 @@ impl Workspace {
     }
 
     /// Solves K (sol_d, sol_l) = (rhs_d, rhs_l) with the factorization, refined
-    /// `set.refinement_steps` times on the unregularized system.
+    /// `set.refinement_steps` times on the unregularized system when the factorization replaced
+    /// a pivot (it is then not the system's own; otherwise it is, but for the static
+    /// regularization, and refining moved nothing measurable).
     pub(super) fn solve_reduced_system(&mut self, qp: &StageQp, set: &StagewiseSettings) {
         self.solve_factored();
-        for _ in 0..set.refinement_steps {
+        let steps = if self.regularized { set.refinement_steps } else { 0 };
+        for _ in 0..steps {
             self.kkt_residual(qp);
             // The correction solves K c = residual; the solution so far waits in cor_*.
             std::mem::swap(&mut self.sol_d, &mut self.cor_d);

@@ -25,7 +25,8 @@ pub struct StagewiseSettings {
     /// Interior-point iteration limit; reaching it is an error (the SQP then tries the elastic
     /// QP, or stops).
     pub max_iterations: u32,
-    /// Primal and dual residuals, relative to 1 + the data's largest entry, to stop at.
+    /// Primal and dual residuals, relative to 1 + the data's largest entry, to stop at
+    /// (10⁻⁸, as clarabel's default that the SQP uses).
     pub tol_feas: f64,
     /// The duality gap sᵀz, relative to max(1, |objective|), to stop at.
     pub tol_gap: f64,
@@ -43,7 +44,10 @@ pub struct StagewiseSettings {
     pub pivot_min: f64,
     /// ...by ± this (dynamic regularization).
     pub pivot_reg: f64,
-    /// Iterative-refinement steps on the unregularized system per Newton solve.
+    /// Iterative-refinement steps on the unregularized system per Newton solve, taken when the
+    /// factorization had to replace a pivot (PSD blocks, degenerate boxes): there the oracle
+    /// tests need them. Otherwise none: on the 11 recorded QPs a step moved no objective by
+    /// more than 10⁻¹⁰ (relative) and cost a quarter of the solve.
     pub refinement_steps: u32,
     /// Multipliers beyond this are a diverging (infeasible) QP.
     pub divergence: f64,
@@ -57,8 +61,8 @@ impl Default for StagewiseSettings {
     fn default() -> Self {
         StagewiseSettings {
             max_iterations: 60,
-            tol_feas: 1e-9,
-            tol_gap: 1e-9,
+            tol_feas: 1e-8,
+            tol_gap: 1e-8,
             tol_reduced: 1e-6,
             step_fraction: 0.99,
             reg_primal: 1e-12,

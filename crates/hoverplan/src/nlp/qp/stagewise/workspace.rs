@@ -8,7 +8,7 @@
 //! every slack variable v (s⁺, s⁻, t), then d ≤ upper and −d ≤ lower in stage layout.
 
 use super::super::stage::{StageQp, NX};
-use super::dense::{Block, NB};
+use super::dense::{Block, Factor, NB};
 
 /// The interior point's arrays.
 #[derive(Debug, Default)]
@@ -78,7 +78,17 @@ pub(super) struct Workspace {
     pub(super) phi: Vec<Block>,
     pub(super) coup: Vec<Block>,
     pub(super) dk: Vec<[f64; NX]>,
-    pub(super) fac: Vec<Block>,
+    pub(super) fac: Vec<Factor>,
+    /// Per stage: the factor's pivots D, and what the previous stage's elimination passed on
+    /// to dy_{k−1} (rows of NB, NX × NX used).
+    pub(super) dfac: Vec<[f64; NB]>,
+    pub(super) carry: Vec<[[f64; NB]; NX]>,
+    /// Per stage but the last: the factor's sub-diagonal block L_{k+1,k} as NX rows (nonzero
+    /// from row `lfrom[k]` on, by rows of the stage's block: 0 when a row of the stage touches the next knot, nz otherwise).
+    pub(super) lsub: Vec<[[f64; NX]; NB]>,
+    pub(super) lfrom: Vec<usize>,
+    /// The last factorization replaced a pivot (dynamic regularization).
+    pub(super) regularized: bool,
     /// Per stage, a block vector for the sweeps.
     pub(super) u: Vec<[f64; NB]>,
 }
@@ -151,11 +161,16 @@ impl Workspace {
         ] {
             v.resize(m, 0.0);
         }
-        for v in [&mut self.phi, &mut self.coup, &mut self.fac] {
+        for v in [&mut self.phi, &mut self.coup] {
             v.resize(n, [0.0; NB * NB]);
         }
+        self.fac.resize(n, [[0.0; NB]; NB]);
+        self.dfac.resize(n, [0.0; NB]);
+        self.carry.resize(n, [[0.0; NB]; NX]);
         self.dk.resize(n, [0.0; NX]);
         self.u.resize(n, [0.0; NB]);
+        self.lsub.resize(n, [[0.0; NX]; NB]);
+        self.lfrom.resize(n, 0);
 
         let (o_sp, _, o_t, o_u, o_l, _) = self.segments();
         let (mut off, mut row, mut t) = (0, 0, 0);
