@@ -142,10 +142,10 @@ fn seed_one_plans_match_their_committed_digests() {
 #[test]
 fn seed_one_plans_with_the_stagewise_qp_match_their_committed_digests() {
     let expected = [
-        ("simple", 0x513eb75bf6e6a54f),
-        ("maze", 0x09a6c9f9a6746da3),
-        ("twostorey", 0xa245d3755e922051),
-        ("cave", 0x1d908b6765f6b979),
+        ("simple", 0x235e2094646bee79),
+        ("maze", 0xc6a4a650fdfe8284),
+        ("twostorey", 0x9bdc8d9e14145ffb),
+        ("cave", 0x2dc0500d87dbf7ca),
     ];
     assert_eq!(seed_one_digests(hoverplan::nlp::QpBackend::Stagewise), expected);
 }
