@@ -76,6 +76,16 @@ pub enum Command {
     /// Write a plan.json as one self-contained HTML page (no network needed): the mesh, roadmap,
     /// pre-path, refined path and flown trajectory coloured by speed, with a time slider.
     View(ViewArgs),
+    /// Print what a mesh file holds: triangles, points, vertices, degenerate triangles, repeated
+    /// vertices and triangles, its bounding box and whether it is closed. Exit 0, 2 on a bad file.
+    Inspect(InspectArgs),
+}
+
+/// `hoverplan inspect <mesh>`
+#[derive(Debug, clap::Args)]
+pub struct InspectArgs {
+    /// An OBJ, STL or PLY file (read whole, as the planner reads it).
+    pub mesh: PathBuf,
 }
 
 /// `hoverplan fly <scenario> [--seed S] [--out flight.json]`

@@ -1021,3 +1021,48 @@ fn generated_rooms_forest_and_stairs_are_deterministic_and_usable() {
         assert_ne!(meshes[0], meshes[2], "{kind}: another seed, another world");
     }
 }
+
+/// `inspect` counts what a mesh holds: a closed box (12 triangles over 8 corners), then the same
+/// box with a corner written twice, a triangle repeated with its corners rotated, a point
+/// element and a collinear sliver; a missing file exits 2 naming it.
+#[test]
+fn inspect_counts_triangles_points_repeats_and_closedness() {
+    let dir = tempfile::tempdir().unwrap();
+    let corners = (0..8).map(|i| format!("v {} {} {}\n", i & 1, (i >> 1) & 1, (i >> 2) & 1)).collect::<String>();
+    let faces =
+        "f 1 3 2\nf 2 3 4\nf 5 6 7\nf 6 8 7\nf 1 2 5\nf 2 6 5\nf 3 7 4\nf 4 7 8\nf 1 5 3\nf 3 5 7\nf 2 4 6\nf 4 8 6\n";
+    let closed = dir.path().join("box.obj");
+    std::fs::write(&closed, format!("{corners}{faces}")).unwrap();
+    let o = hoverplan(&["inspect", closed.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let line = |out: &str, key: &str| {
+        out.lines().find(|l| l.starts_with(key)).unwrap_or_else(|| panic!("no {key} in {out}")).to_string()
+    };
+    let out = stdout(&o);
+    for (key, want) in [("triangles", "12"), ("degenerate", "0"), ("points", "0"), ("vertices", "8")] {
+        assert_eq!(line(&out, key).split_whitespace().nth(1), Some(want), "{out}");
+    }
+    assert_eq!(line(&out, "duplicate_vertices").split_whitespace().nth(1), Some("0"), "{out}");
+    assert_eq!(line(&out, "duplicate_triangles").split_whitespace().nth(1), Some("0"), "{out}");
+    assert!(line(&out, "bounds").contains("(0, 0, 0) .. (1, 1, 1)"), "{out}");
+    assert!(line(&out, "closed").contains("yes"), "{out}");
+
+    // Vertex 9 repeats vertex 1's position; face 1 again, rotated, through vertex 9; the point
+    // element `p 2`; a sliver 1-2-10, vertex 10 on the line through 1 and 2.
+    let extra = "v 0 0 0\nv 2 0 0\nf 3 2 9\np 2\nf 1 2 10\n";
+    let messy = dir.path().join("messy.obj");
+    std::fs::write(&messy, format!("{corners}{faces}{extra}")).unwrap();
+    let out = stdout(&hoverplan(&["inspect", messy.to_str().unwrap()]));
+    let count = |key: &str| line(&out, key).split_whitespace().nth(1).unwrap().to_string();
+    assert_eq!(count("triangles"), "15", "{out}");
+    assert_eq!(count("degenerate"), "2", "the point and the sliver: {out}");
+    assert_eq!(count("points"), "1", "{out}");
+    assert_eq!(count("duplicate_vertices"), "1", "{out}");
+    assert_eq!(count("duplicate_triangles"), "1", "{out}");
+    assert!(line(&out, "closed").contains("no"), "{out}");
+
+    let missing = dir.path().join("missing.obj");
+    let o = hoverplan(&["inspect", missing.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("missing.obj"), "{}", stderr(&o));
+}

@@ -2,6 +2,7 @@
 
 mod bench;
 mod fly;
+mod inspect;
 mod ompl_log;
 mod plan;
 mod plot;
@@ -35,6 +36,7 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Plot(a) => plot::run(a),
         Command::View(a) => view::run(a),
         Command::Fly(a) => fly::run(a),
+        Command::Inspect(a) => inspect::run(a),
     }
 }
 

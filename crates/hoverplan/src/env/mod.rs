@@ -3,6 +3,7 @@
 //! the NLP are built on.
 
 mod bvh;
+mod census;
 mod clearance;
 mod error;
 pub mod geometry;
@@ -13,6 +14,7 @@ mod ply;
 mod stl;
 mod write;
 
+pub use census::{census, Census};
 pub use clearance::{dist_beta, ClearanceBranch, Gather, RefClearance, SegmentClearance};
 pub use error::EnvError;
 pub use geometry::fmt_point;
