@@ -82,3 +82,18 @@ def test_start_and_goal_override(simple):
     p = hp.plan(simple, seed=1, goal=(4.0, 2.0, 1.5))
     assert p.ok and p.goal == [4.0, 2.0, 1.5]
     assert np.allclose(p.states[-1][:3], [4.0, 2.0, 1.5], atol=0.05)
+
+
+def test_a_saved_plan_names_its_mesh_wherever_it_is_written(cli, tmp_path, monkeypatch):
+    # A scenario file loaded by a path relative to the working directory, its plan saved into
+    # another directory: the CLI's view and verify (with --scenario) still find the mesh.
+    cli("scenario", "export", "simple", tmp_path / "worlds")
+    monkeypatch.chdir(tmp_path)
+    sc = hp.Scenario.load("worlds/simple.toml")
+    p = hp.plan(sc, seed=1)
+    (tmp_path / "out").mkdir()
+    p.save(tmp_path / "out" / "plan.json")
+    r = cli("view", tmp_path / "out" / "plan.json", "--out", tmp_path / "out" / "view.html", check=False)
+    assert r.returncode == 0, r.stderr
+    r = cli("verify", tmp_path / "out" / "plan.json", "--scenario", tmp_path / "worlds" / "simple.toml", check=False)
+    assert r.returncode == 0, r.stderr

@@ -21,7 +21,9 @@ fn num(v: f64) -> Value {
 
 /// The plan.json document. `load_s` is the time spent reading the mesh and building its BVH.
 /// The start and goal are the plan's own (a batch query's, where it has them); a plan without a
-/// roadmap sketch (batch plans share theirs) has `"roadmap": null`.
+/// roadmap sketch (batch plans share theirs) has `"roadmap": null`. `scenario.mesh` is the mesh
+/// file's absolute path (`builtin:NAME` for a built-in), so that the document names it wherever
+/// it is written; the CLI rewrites it relative to the file it writes.
 pub fn plan_json(scenario: &Scenario, plan: &Plan, load_s: f64) -> Value {
     let set = &scenario.settings;
     let t = &plan.timings;
@@ -30,7 +32,10 @@ pub fn plan_json(scenario: &Scenario, plan: &Plan, load_s: f64) -> Value {
         "format": "hoverplan.plan/1",
         "scenario": {
             "name": scenario.name,
-            "mesh": scenario.mesh_source.display().to_string(),
+            "mesh": std::fs::canonicalize(&scenario.mesh_source)
+                .unwrap_or_else(|_| scenario.mesh_source.clone())
+                .display()
+                .to_string(),
             "d_min": set.d_min,
             "start": plan.start,
             "goal": plan.goal,
