@@ -1066,3 +1066,21 @@ fn inspect_counts_triangles_points_repeats_and_closedness() {
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("missing.obj"), "{}", stderr(&o));
 }
+
+/// `roadmap` keeps the scenario's `time_limit`: at 0 s on a roadmap of 200 000 nodes it stops at
+/// once with status "timeout" (exit 1), in roadmap.json too.
+#[test]
+fn roadmap_keeps_the_scenarios_time_limit() {
+    let dir = tempfile::tempdir().unwrap();
+    let toml = export_builtin("simple", dir.path());
+    let text = std::fs::read_to_string(&toml).unwrap();
+    let text = format!("time_limit = 0\n{}", text.replace("prm_nodes = 200\n", "prm_nodes = 200000\n"));
+    assert!(text.contains("prm_nodes = 200000"), "{text}");
+    std::fs::write(&toml, text).unwrap();
+    let out = dir.path().join("roadmap.json");
+    let o = hoverplan(&["roadmap", toml.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let doc: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    assert_eq!(doc["status"], "timeout", "{doc}");
+    assert!(doc["message"].as_str().unwrap().contains("time limit"), "{doc}");
+}

@@ -62,7 +62,8 @@ pub fn run(args: RoadmapArgs) -> anyhow::Result<ExitCode> {
             ExitCode::SUCCESS
         }
         Err(e) => {
-            doc["status"] = "no_path".into();
+            let timeout = matches!(e, hoverplan::roadmap::RoadmapError::Timeout { .. });
+            doc["status"] = if timeout { "timeout" } else { "no_path" }.into();
             doc["message"] = e.to_string().into();
             doc["prepath"] = json!([]);
             doc["refined_path"] = json!([]);

@@ -171,7 +171,9 @@ pub fn fly(scenario: &Scenario, seed: u64, opt: &FlyOptions) -> Flight {
     if (Vec3::from(set.start) - Vec3::from(set.goal)).length() <= END_POS_TOL {
         return at_the_goal(scenario, opt);
     }
-    let path = scenario.find_path(seed).1;
+    // The route to fly along; the scenario's `time_limit` bounds replans (see `FlyOptions`), not
+    // this search.
+    let path = crate::roadmap::find_path(&scenario.env, &set.roadmap, &set.path_query(), seed, None).1;
     let roadmap_s = t0.elapsed().as_secs_f64();
     let y0 = hover_state(p, set.start, 0.0);
     let mut flight = Flight {

@@ -11,7 +11,7 @@ use crate::nlp::{self, InitialGuess, SolveOptions};
 use crate::roadmap::{self, PathResult, RoadmapError};
 use crate::scenario::{Scenario, ScenarioSettings};
 use crate::verify;
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
 /// When the solver must stop for a plan started at `t0`: 15 % of the time limit (5 to 200 ms)
 /// before it, leaving time to verify what it has (a verification takes tens of milliseconds on
@@ -20,14 +20,7 @@ pub(crate) fn solve_deadline(set: &ScenarioSettings, t0: Instant) -> Option<Inst
     set.time_limit.and_then(|t| deadline_after(t0, t - (0.15 * t).clamp(0.005, 0.2)))
 }
 
-/// `seconds` after `start`: at once for a negative span, and no deadline at all for one too
-/// long for the clock (10¹⁹ s), never a panic.
-pub(crate) fn deadline_after(start: Instant, seconds: f64) -> Option<Instant> {
-    if seconds.is_nan() {
-        return Some(start);
-    }
-    Duration::try_from_secs_f64(seconds.max(0.0)).ok().and_then(|d| start.checked_add(d))
-}
+pub(crate) use crate::scenario::deadline_after;
 
 /// Plans the scenario with `seed`, within the scenario's own `time_limit` if it has one, on the
 /// current rayon pool. [`Planner`](super::Planner) sets the seed, the time limit and the

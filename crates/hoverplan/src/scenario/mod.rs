@@ -13,4 +13,5 @@ pub use crate::env::fmt_point;
 pub use error::ScenarioError;
 pub(crate) use load::validate_against;
 pub use load::{write_scenario, Scenario};
+pub(crate) use path::deadline_after;
 pub use settings::ScenarioSettings;
