@@ -275,19 +275,13 @@ impl PyPlan {
             return Err(HoverplanError::new_err(format!("dt = {dt}: must be a positive number of seconds")));
         }
         let mut cols: Vec<Vec<f64>> = vec![Vec::new(); NAMES.len()];
-        if let Some(first) = self.states.first().filter(|_| !self.controls.is_empty()) {
-            let n = self.controls.len();
-            let h = self.final_time() / n as f64;
+        if let Some(first) = self.states.first() {
+            let h = self.final_time() / self.controls.len().max(1) as f64;
             let (vehicle, controls, first) = (&self.vehicle, &self.controls, *first);
-            let states = py.detach(|| hoverplan::verify::dense_rollout(vehicle, &first, controls, h));
-            let steps = (states.len() - 1) / n;
-            let sub = h / steps as f64;
-            let stride = (dt / sub).round().max(1.0) as usize;
-            let last = states.len() - 1;
-            for j in (0..=last).step_by(stride).chain((last % stride != 0).then_some(last)) {
-                let u = &self.controls[(j / steps).min(n - 1)];
-                cols[0].push(j as f64 * sub);
-                for (k, v) in states[j].iter().chain(u.iter()).enumerate() {
+            let rows = py.detach(|| hoverplan::plan::sample_flight(vehicle, &first, controls, h, dt));
+            for (t, y, u) in rows {
+                cols[0].push(t);
+                for (k, v) in y.iter().chain(u.iter()).enumerate() {
                     cols[k + 1].push(*v);
                 }
             }

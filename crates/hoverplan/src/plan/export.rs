@@ -1,6 +1,7 @@
 //! plan.json (format "hoverplan.plan/1", a public contract) and the 10 ms trajectory CSV.
 
 use super::report::Plan;
+use crate::model::{Control, State, VehicleParams};
 use crate::scenario::Scenario;
 use crate::verify::dense_rollout;
 use serde_json::{json, Value};
@@ -85,24 +86,47 @@ pub fn plan_json(scenario: &Scenario, plan: &Plan, load_s: f64) -> Value {
     })
 }
 
-/// Writes t, the 10 states and the 3 controls every 10 ms (re-simulated from the start hover
-/// with the verifier's 1 ms RK4 rollout); the last row is the end of the flight.
+/// The CSV's sampling period, s.
+const CSV_DT: f64 = 0.01;
+
+/// Writes t, the 10 states and the 3 controls every 10 ms ([`sample_flight`]); the last row is
+/// the end of the flight.
 pub fn write_csv(scenario: &Scenario, plan: &Plan, w: &mut dyn Write) -> std::io::Result<()> {
     writeln!(w, "t,x,y,z,vx,vy,vz,theta,phi,psi,T,u_theta,u_phi,u_T")?;
     let Some(first) = plan.states.first() else { return Ok(()) };
-    let n = plan.controls.len();
-    let h = scenario.settings.final_time / n.max(1) as f64;
-    let states = dense_rollout(&scenario.settings.vehicle, first, &plan.controls, h);
-    let steps = (states.len() - 1) / n.max(1);
-    let dt = h / steps as f64;
-    let last = states.len() - 1;
-    for j in (0..=last).step_by(10).chain((last % 10 != 0).then_some(last)) {
-        let u = &plan.controls[(j / steps).min(n - 1)];
-        write!(w, "{:.3}", j as f64 * dt)?;
-        for v in states[j].iter().chain(u.iter()) {
+    let h = scenario.settings.final_time / plan.controls.len().max(1) as f64;
+    for (t, y, u) in sample_flight(&scenario.settings.vehicle, first, &plan.controls, h, CSV_DT) {
+        write!(w, "{t:.3}")?;
+        for v in y.iter().chain(u.iter()) {
             write!(w, ",{v}")?;
         }
         writeln!(w)?;
     }
     Ok(())
+}
+
+/// The flight re-simulated from `first` with the verifier's 1 ms RK4 rollout of `controls`
+/// (each held `h` seconds), every `dt` seconds (rounded to a whole number of rollout steps, at
+/// least one) and at its end: the time, the state and the control held. Empty without controls.
+pub fn sample_flight(
+    p: &VehicleParams,
+    first: &State,
+    controls: &[Control],
+    h: f64,
+    dt: f64,
+) -> Vec<(f64, State, Control)> {
+    let n = controls.len();
+    if n == 0 {
+        return Vec::new();
+    }
+    let states = dense_rollout(p, first, controls, h);
+    let steps = (states.len() - 1) / n;
+    let sub = h / steps as f64;
+    let stride = (dt / sub).round().max(1.0) as usize;
+    let last = states.len() - 1;
+    (0..=last)
+        .step_by(stride)
+        .chain((last % stride != 0).then_some(last))
+        .map(|j| (j as f64 * sub, states[j], controls[(j / steps).min(n - 1)]))
+        .collect()
 }

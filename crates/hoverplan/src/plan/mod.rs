@@ -36,7 +36,7 @@ mod problem;
 mod report;
 
 pub use batch::{Batch, Query};
-pub use export::{plan_json, write_csv};
+pub use export::{plan_json, sample_flight, write_csv};
 pub use fly::{fly, Flight, FlyOptions, Replan, MIN_REPLAN_BUDGET};
 pub use min_time::{min_time, MinTimeOptions, Probe};
 pub use pipeline::plan;
